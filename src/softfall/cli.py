@@ -1,0 +1,129 @@
+"""The ``softfall`` command line: ``run`` a scenario, list ``soils``.
+
+Bad input exits with status 2 and one line naming the field, the value and what is allowed;
+outputs are never overwritten without ``--force``.
+"""
+
+import functools
+import math
+import sys
+import warnings
+from pathlib import Path
+
+import click
+from rich.console import Console
+from rich.markup import escape
+from rich.table import Table
+
+from .errors import SoftfallInputError
+
+#: Wide enough for the per-fall table when the output is a file or a pipe.
+PIPE_WIDTH = 160
+console = Console()
+errors = Console(stderr=True)
+if not console.is_terminal:
+    console = Console(width=PIPE_WIDTH)
+
+#: Per-fall columns shown in the terminal, with the unit they are shown in and its factor.
+SHOWN_COLUMNS = (
+    ("fall", "fall", "", 1.0),
+    ("touch_time [s]", "touch", "s", 1.0),
+    ("wheel_speed_touch [m/s]", "v_us touch", "m/s", 1.0),
+    ("sinkage_max [m]", "sinkage max", "mm", 1e3),
+    ("force_max [N]", "force max", "N", 1.0),
+    ("work_soil [J]", "work exact", "J", 1.0),
+    ("work_triangle [J]", "work Eq.32", "J", 1.0),
+    ("dwell_time [s]", "dwell", "ms", 1e3),
+    ("liftoff_time [s]", "lift-off", "s", 1.0),
+    ("flight_apex [m]", "apex", "mm", 1e3),
+    ("k_z [N/m^(n+1/2)]", "k_z", "kN/m^(n+1/2)", 1e-3),
+)
+
+
+def clean_errors(command):
+    """Turn SoftfallInputError into one line on stderr and exit status 2, without traceback."""
+
+    @functools.wraps(command)
+    def wrapper(*args, **kwargs):
+        try:
+            return command(*args, **kwargs)
+        except SoftfallInputError as error:
+            errors.print(f"[bold red]error:[/] {error}", highlight=False, soft_wrap=True)
+            sys.exit(2)
+
+    return wrapper
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="softfall")
+def main():
+    """Predict what happens when a rover's wheel falls onto soft soil, again and again."""
+
+
+def fall_table(falls, title: str) -> Table:
+    """The per-fall table as a rich Table, in readable units."""
+    table = Table(title=title, title_justify="left")
+    for _, label, unit, _ in SHOWN_COLUMNS:
+        table.add_column(escape(f"{label}\n[{unit}]" if unit else label), justify="right")
+    for _, row in falls.iterrows():
+        cells = []
+        for column, _, _, factor in SHOWN_COLUMNS:
+            value = row[column]
+            if column == "fall":
+                cells.append(str(int(value)))
+            else:
+                cells.append("-" if math.isnan(value) else f"{value * factor:.4g}")
+        table.add_row(*cells)
+    return table
+
+
+@main.command()
+@click.argument("scenario", type=click.Path(path_type=Path))
+@click.option("--out", "out_dir", type=click.Path(path_type=Path),
+              help="Folder to write falls.csv, timeseries.csv, energy.csv and result.nc into.")
+@click.option("--force", is_flag=True, help="Overwrite existing output files.")
+@clean_errors
+def run(scenario, out_dir, force):
+    """Simulate SCENARIO (a TOML file) and print the per-fall table and the energy residual."""
+    from .scenario import load_scenario
+    from .simulate import simulate
+
+    loaded = load_scenario(scenario)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = simulate(loaded)
+    options = loaded.options
+    console.print(fall_table(result.falls, (
+        f"{loaded.name}: {len(result.falls)} falls, law {options.force_law!r}, memory "
+        f"{options.memory!r}, soil change {options.soil_change!r}")))
+    console.print(f"ended by: {result.termination}   energy residual: "
+                  f"{result.energy_residual:.2e} (relative)")
+    for message in result.warnings:
+        errors.print(f"[yellow]warning:[/] {message}", highlight=False, soft_wrap=True)
+    if out_dir is not None:
+        written = result.save(out_dir, force=force)
+        console.print("wrote " + ", ".join(str(p) for p in written), highlight=False)
+
+
+@main.command()
+@click.option("--file", "soil_file", type=click.Path(path_type=Path),
+              help="List the sets of this soil file instead of the built-in ones.")
+@clean_errors
+def soils(soil_file):
+    """List soil parameter sets, their moduli and sources."""
+    from .soils import builtin_soils, load_soil_file
+
+    sets = load_soil_file(soil_file) if soil_file else builtin_soils()
+    table = Table(title="soil parameter sets", title_justify="left")
+    for label in ("name", "n\n[-]", "k_c\n[kN/m^(n+1)]", "k_phi\n[kN/m^(n+2)]", "c\n[kPa]",
+                  "density\n[g/cm^3]", "multipass", "wong", "source"):
+        table.add_column(escape(label), overflow="fold")
+    for name, soil in sets.items():
+        table.add_row(
+            name, f"{soil.n:g}", f"{soil.k_c / 1e3:.4g}", f"{soil.k_phi / 1e3:.6g}",
+            f"{soil.cohesion / 1e3:.4g}",
+            "-" if soil.density is None else f"{soil.density / 1e3:g}",
+            "yes" if soil.has_multipass else "-", "yes" if soil.has_wong else "-",
+            soil.source,
+        )
+    console.print(table)

@@ -1,0 +1,199 @@
+"""The result of a simulation: per-fall table, time series and energy audit, with units.
+
+Columns are named ``"quantity [unit]"``. ``to_xarray`` gives one self-describing Dataset (dims
+``fall`` and ``sample``, units as attributes); ``save`` writes CSV files and a NetCDF file,
+atomically, and refuses to overwrite existing files unless asked.
+"""
+
+import json
+import os
+import tempfile
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .errors import SoftfallInputError
+from .units import split_key
+
+FALL_COLUMNS = {
+    "fall": "fall",
+    "touch_time": "touch_time [s]",
+    "wheel_speed_touch": "wheel_speed_touch [m/s]",
+    "body_speed_touch": "body_speed_touch [m/s]",
+    "sinkage_touch": "sinkage_touch [m]",
+    "sinkage_max": "sinkage_max [m]",
+    "sinkage_max_time": "sinkage_max_time [s]",
+    "force_max": "force_max [N]",
+    "work_soil": "work_soil [J]",
+    "work_triangle": "work_triangle [J]",
+    "work_ratio": "work_exact_over_triangle [-]",
+    "impact_loss": "impact_loss [J]",
+    "dwell_start": "dwell_start [s]",
+    "dwell_end": "dwell_end [s]",
+    "dwell_time": "dwell_time [s]",
+    "liftoff_time": "liftoff_time [s]",
+    "flight_apex": "flight_apex [m]",
+    "rut_depth": "rut_depth [m]",
+    "k_z": "k_z [N/m^(n+1/2)]",
+    "unit_weight": "unit_weight [N/m^3]",
+    "cohesion": "cohesion [Pa]",
+    "density": "density [kg/m^3]",
+    "k_c": "k_c [N/m^(n+1)]",
+    "k_phi": "k_phi [N/m^(n+2)]",
+}
+
+
+@dataclass
+class SimulationResult:
+    """What one simulation found.
+
+    Attributes
+    ----------
+    falls : one row per fall (see :data:`FALL_COLUMNS`); sinkages are counted as the soil
+        memory counts them (MODEL.md), ``rut_depth`` from the original surface
+    timeseries : time, displacements and velocities of both masses, soil force (the reaction
+        holding the wheel during dwell), sinkage (0 in flight), stage and fall number
+    energy : the energy audit at every sample (MODEL.md, "Work and energy")
+    termination : ``"t_end"``, ``"max_falls"`` or ``"rest"``
+    energy_residual : largest ``|E(t) - E(0)|`` over the run relative to the largest term
+    """
+
+    scenario: object
+    falls: pd.DataFrame
+    timeseries: pd.DataFrame
+    energy: pd.DataFrame
+    termination: str
+    energy_residual: float
+    warnings: list = field(default_factory=list)
+
+    def to_xarray(self):
+        """One xarray Dataset: per-fall variables on ``fall``, series on ``sample``."""
+        import xarray as xr
+
+        variables = {}
+        for frame, dim in ((self.falls, "fall"), (self.timeseries, "sample"),
+                           (self.energy, "sample")):
+            for column in frame.columns:
+                if column == "fall" and dim == "fall":
+                    continue
+                name, unit = split_key(column)
+                values = frame[column].to_numpy()
+                attrs = {"units": unit} if unit else {}
+                if name == "stage":
+                    codes = {v: i for i, v in enumerate(dict.fromkeys(STAGE_ORDER))}
+                    values = np.array([codes[v] for v in values], dtype=np.int8)
+                    attrs = {"flag_values": list(codes.values()),
+                             "flag_meanings": " ".join(codes)}
+                key = f"{name}_of_sample" if (name == "fall" and dim == "sample") else name
+                variables[key] = xr.Variable(dim, values, attrs)
+        dataset = xr.Dataset(variables, coords={"fall": self.falls["fall"].to_numpy()})
+        dataset.attrs.update(
+            title=f"softfall simulation of {getattr(self.scenario, 'name', 'scenario')}",
+            termination=self.termination,
+            energy_residual=self.energy_residual,
+            warnings=json.dumps(self.warnings),
+            scenario=json.dumps(asdict(self.scenario), default=str),
+        )
+        return dataset
+
+    def save(self, out_dir, force: bool = False) -> list[Path]:
+        """Write ``falls.csv``, ``timeseries.csv``, ``energy.csv`` and ``result.nc``.
+
+        Refuses, before writing anything, if any of them exists and `force` is false. Each file
+        is written to a temporary name in `out_dir` and renamed, so none is ever half written.
+        """
+        out_dir = Path(out_dir)
+        targets = {name: out_dir / name for name in
+                   ("falls.csv", "timeseries.csv", "energy.csv", "result.nc")}
+        existing = [str(p) for p in targets.values() if p.exists()]
+        if existing and not force:
+            raise SoftfallInputError(
+                f"output {existing[0]!r} exists; refusing to overwrite (use --force)"
+            )
+        out_dir.mkdir(parents=True, exist_ok=True)
+        writers = {
+            "falls.csv": lambda p: self.falls.to_csv(p, index=False),
+            "timeseries.csv": lambda p: self.timeseries.to_csv(p, index=False),
+            "energy.csv": lambda p: self.energy.to_csv(p, index=False),
+            "result.nc": lambda p: self.to_xarray().to_netcdf(p, engine="scipy"),
+        }
+        for name, target in targets.items():
+            write_atomically(target, writers[name])
+        return list(targets.values())
+
+
+def write_atomically(target: Path, write) -> None:
+    """Call ``write(temporary_path)`` then rename it onto `target` (same folder)."""
+    handle, temporary = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.")
+    os.close(handle)
+    try:
+        write(temporary)
+        os.replace(temporary, target)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+
+
+STAGE_ORDER = ("sinkage", "dwell", "pull-out", "elastic")
+
+
+def energy_audit(scenario, series: pd.DataFrame, impact_loss) -> tuple[pd.DataFrame, float]:
+    """Energy terms at every sample and the audit's relative residual (MODEL.md).
+
+    kinetic + spring + gravity + soil work + damper work + impact loss = energy at first
+    contact; gravity potential is ``-g (m_s z_s + m_us z_us)`` (z down). The residual is the
+    largest deviation over the run divided by the largest term, so it stays meaningful for a
+    drop from zero height.
+    """
+    rover, g = scenario.rover, scenario.gravity
+    z_s, z_us = series["z_s [m]"].to_numpy(), series["z_us [m]"].to_numpy()
+    v_s, v_us = series["v_s [m/s]"].to_numpy(), series["v_us [m/s]"].to_numpy()
+    terms = {
+        "kinetic [J]": 0.5 * rover.sprung_mass * v_s**2 + 0.5 * rover.unsprung_mass * v_us**2,
+        "spring [J]": 0.5 * rover.suspension_stiffness * (z_s - z_us) ** 2,
+        "gravity [J]": -g * (rover.sprung_mass * z_s + rover.unsprung_mass * z_us),
+        "soil_work [J]": series.pop("soil_work [J]").to_numpy(),
+        "damper_work [J]": series.pop("damper_work [J]").to_numpy(),
+        "impact_loss [J]": np.asarray(impact_loss, dtype=float),
+    }
+    total = sum(terms.values())
+    initial = 0.5 * (rover.sprung_mass + rover.unsprung_mass) * scenario.touch_speed**2
+    scale = max(max(np.max(np.abs(v)) for v in terms.values()), np.finfo(float).tiny)
+    frame = pd.DataFrame({"time [s]": series["time [s]"], **terms, "total [J]": total})
+    frame["residual [-]"] = (total - initial) / scale
+    return frame, float(np.max(np.abs(frame["residual [-]"])))
+
+
+def build_result(scenario, segments, falls, impact_total, termination, warnings, stages):
+    """Assemble a :class:`SimulationResult` from the engine's stage segments and fall records.
+
+    `segments` are ``(stage code, t, y, force(z_us, y), fall number, impact loss so far,
+    surface the sinkage is counted from)``; sinkage is 0 while the wheel is airborne.
+    """
+    pieces = []
+    for stage, t, y, force, fall, impact, surface in segments:
+        z_us = y[1]
+        soil_force = np.broadcast_to(np.asarray(force(z_us, y), dtype=float), t.shape)
+        airborne = stages[stage] == "pull-out"
+        sinkage = np.zeros_like(z_us) if airborne else np.maximum(z_us - surface, 0.0)
+        pieces.append(pd.DataFrame({
+            "time [s]": t, "z_s [m]": y[0], "z_us [m]": z_us, "v_s [m/s]": y[2],
+            "v_us [m/s]": y[3], "soil_force [N]": soil_force, "sinkage [m]": sinkage,
+            "stage": stages[stage], "fall": fall,
+            "soil_work [J]": y[4], "damper_work [J]": y[5], "impact": impact,
+        }))
+    series = pd.concat(pieces, ignore_index=True)
+    energy, residual = energy_audit(scenario, series, series.pop("impact"))
+
+    table = pd.DataFrame(falls)
+    end_work = list(table["work_soil_start"].iloc[1:]) + [float(energy["soil_work [J]"].iloc[-1])]
+    table["work_soil"] = np.asarray(end_work) - table["work_soil_start"]
+    table["work_triangle"] = 0.5 * table["force_max"] * (table["sinkage_max"]
+                                                          - table["sinkage_touch"])
+    table["work_ratio"] = table["work_soil"] / table["work_triangle"]
+    table["dwell_time"] = table["dwell_end"] - table["dwell_start"]
+    table["sinkage_max"] = table["sinkage_max"].replace(-np.inf, np.nan)
+    table = table[list(FALL_COLUMNS)].rename(columns=FALL_COLUMNS)
+    return SimulationResult(scenario, table, series, energy, termination, residual, warnings)

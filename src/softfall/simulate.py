@@ -1,0 +1,382 @@
+"""The reference engine: the quarter rover of Eqs. (25-27) falling again and again on soft soil.
+
+Readable rather than fast: each stage of a fall (MODEL.md, "the three stages") is integrated by
+scipy's ``solve_ivp`` (DOP853) with its own right-hand side, and every stage boundary is a
+terminal event located by root finding on the dense output. Steps are bounded by a twentieth of
+the shortest natural period, so that an event function that crosses zero twice (a short hop) is
+not stepped over.
+
+State ``y = [z_s, z_us, v_s, v_us, W_soil, W_damper]``: displacements [m] positive downward from
+the position at first contact, velocities [m/s], and the work done on the soil and in the damper
+[J], integrated with the motion so that the energy audit is exact to the solver's tolerance.
+"""
+
+import math
+import warnings
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .errors import ContactAngleWarning, ExtrapolationWarning, SoftfallInputError
+from .results import SimulationResult, build_result
+from .scenario import Scenario
+from .soil_change import DENSITY_LAW_RANGE, soil_of_fall
+from .wheel_force import (
+    FORCE_LAWS,
+    TRIANGULAR_LAWS,
+    TRIANGULAR_VALID_ANGLE,
+    contact_half_angle,
+)
+
+#: Stage codes in the time series.
+SINKAGE, DWELL, PULL_OUT, ELASTIC = 1, 2, 3, 4
+STAGES = {SINKAGE: "sinkage", DWELL: "dwell", PULL_OUT: "pull-out", ELASTIC: "elastic"}
+
+#: Steps are at most this fraction of the shortest natural period.
+STEP_FRACTION = 1.0 / 20.0
+
+
+def _event(function, direction, terminal=True):
+    function.direction = direction
+    function.terminal = terminal
+    return function
+
+
+class _ReferenceRun:
+    """One simulation in progress: constants of the scenario and the state between stages."""
+
+    def __init__(self, scenario: Scenario):
+        self.scenario = scenario
+        rover, wheel, options = scenario.rover, scenario.wheel, scenario.options
+        self.m_s, self.m_us = rover.sprung_mass, rover.unsprung_mass
+        self.k_s, self.c_s = rover.suspension_stiffness, rover.suspension_damping
+        self.g = scenario.gravity
+        self.weight = (self.m_s + self.m_us) * self.g
+        self.radius = wheel.radius
+        self.law = FORCE_LAWS[options.force_law]
+        self.memory = options.memory
+        self.t_end = scenario.run.t_end
+        self.warnings: list[str] = []
+        self.falls: list[dict] = []
+        self.segments: list[tuple] = []
+        self.impact_loss = 0.0
+        self.deepest = 0.0  # deepest sinkage below the original surface so far [m]
+        self.elastic_line = None  # (z_A, F_A, p_A, k_A, z_release) of Wong's unloading
+        self.fall_soil = self._soil(1)
+
+        v0 = scenario.touch_speed
+        length = max(wheel.radius, scenario.drop_height, 1e-3)
+        speed = max(v0, math.sqrt(self.g * length))
+        energy = (self.m_s + self.m_us) * speed**2
+        self.rtol = scenario.run.rtol
+        self.atol = self.rtol * np.array([length, length, speed, speed, energy, energy]) * 1e-2
+        self.max_step = STEP_FRACTION * self._shortest_period()
+        self.y0 = np.array([0.0, 0.0, v0, v0, 0.0, 0.0])
+
+    # --- physics ---------------------------------------------------------------------------
+
+    def _soil(self, fall):
+        options, wheel = self.scenario.options, self.scenario.wheel
+        fall_soil = soil_of_fall(self.scenario.soil, fall, wheel.radius, wheel.width, self.g,
+                                 options.soil_change, options.slip,
+                                 options.reece_gravity_scaling)
+        low, high = DENSITY_LAW_RANGE
+        if options.soil_change == "density-law" and not low <= fall_soil.density <= high:
+            self._warn(f"fall {fall}: density {fall_soil.density:.1f} kg/m^3 is outside "
+                       f"{low:g}-{high:g} kg/m^3, the range taken for the density law "
+                       "(Eqs. 13-14): its moduli are an extrapolation", ExtrapolationWarning)
+        return fall_soil
+
+    def _warn(self, message, category):
+        """Record a warning in the result and emit it once."""
+        if message not in self.warnings:
+            self.warnings.append(message)
+            warnings.warn(message, category, stacklevel=4)
+
+    def _shortest_period(self):
+        """Shortest natural period [s]: the suspension's relative mode or the wheel on the soil
+        linearised at the static sinkage (Eq. 24)."""
+        omega_squared = self.k_s * (1.0 / self.m_s + 1.0 / self.m_us)
+        contact = self.fall_soil.contact
+        s_static = min((self.weight / contact.k_z) ** (1.0 / (contact.n + 0.5)), self.radius)
+        tangent = (contact.n + 0.5) * contact.k_z * s_static ** (contact.n - 0.5)
+        omega_squared = max(omega_squared, tangent / self.m_us)
+        return 2.0 * math.pi / math.sqrt(omega_squared)
+
+    def suspension_force(self, y):
+        """Force of spring and damper on the wheel, downward positive [N] (Eqs. 25-26)."""
+        return self.k_s * (y[0] - y[1]) + self.c_s * (y[2] - y[3])
+
+    def load(self, y):
+        """Load the wheel puts on the soil, ``L = m_us g + k_s (z_s - z_us) + c_s (v_s - v_us)``."""
+        return self.m_us * self.g + self.suspension_force(y)
+
+    def virgin_force(self, depth):
+        """Soil force [N] on the virgin curve at `depth` of the wheel below the surface the
+        memory counts from (the law of MODEL.md with this fall's soil)."""
+        return self.law(np.maximum(depth - self.surface, 0.0), self.fall_soil.contact)
+
+    def elastic_force(self, z_us):
+        """Wong's unloading/reloading line on the wheel: ``F_A max(0, 1 - k_A (z_A - z)/p_A)``."""
+        z_a, f_a, p_a, k_a, _ = self.elastic_line
+        return f_a * np.maximum(0.0, 1.0 - k_a * (z_a - z_us) / p_a)
+
+    def _set_elastic_line(self, z_a):
+        soil = self.scenario.soil
+        contact = self.fall_soil.contact
+        p_a = contact.pressure_coefficient * z_a**contact.n
+        k_a = soil.wong_k0 + soil.wong_kuA * z_a
+        if not k_a > 0:
+            raise SoftfallInputError(
+                f"soil {soil.name!r}: Wong's k_A = k_0 + k_uA z_A = {k_a:g} Pa/m at z_A = "
+                f"{z_a:g} m: must be > 0"
+            )
+        release = max(z_a - p_a / k_a, 0.0)
+        self.elastic_line = (z_a, float(self.law(z_a, contact)), p_a, k_a, release)
+
+    def _rhs_free(self, force):
+        m_s, m_us, g, c_s = self.m_s, self.m_us, self.g, self.c_s
+
+        def rhs(t, y):
+            suspension = self.suspension_force(y)
+            f = float(force(y[1]))
+            return [y[2], y[3], g - suspension / m_s, g + (suspension - f) / m_us,
+                    f * y[3], c_s * (y[2] - y[3]) ** 2]
+
+        return rhs
+
+    def _rhs_dwell(self, t, y):
+        suspension = self.suspension_force(y)
+        return [y[2], 0.0, self.g - suspension / self.m_s, 0.0, 0.0,
+                self.c_s * y[2] ** 2]
+
+    # --- rest criteria ---------------------------------------------------------------------
+
+    def _dwell_rest_margin(self, force_max):
+        """Positive once the sprung mass's oscillation about equilibrium can neither pull the
+        wheel out nor push it deeper: ``|L - W| <= sqrt(2 E (k_s + c_s^2/m_s))`` by
+        Cauchy-Schwarz, and the oscillation energy ``E`` only decays in dwell."""
+        x_eq = self.m_s * self.g / self.k_s
+        bound_factor = self.k_s + self.c_s**2 / self.m_s
+
+        def margin(t, y):
+            energy = 0.5 * self.m_s * y[2] ** 2 + 0.5 * self.k_s * (y[0] - y[1] - x_eq) ** 2
+            bound = math.sqrt(2.0 * energy * bound_factor)
+            return min(self.weight - bound, force_max - self.weight - bound)
+
+        return margin
+
+    def _elastic_rest_margin(self):
+        """Positive once the energy about the equilibrium on Wong's elastic line is below what
+        it takes to reach either end of the line (the line is a linear spring)."""
+        z_a, f_a, p_a, k_a, release = self.elastic_line
+        k_line = f_a * k_a / p_a
+        z_eq = z_a - (1.0 - self.weight / f_a) * p_a / k_a
+        x_eq = self.m_s * self.g / self.k_s
+        if not release < z_eq < z_a:
+            return lambda t, y: -1.0
+        threshold = 0.5 * k_line * min(z_a - z_eq, z_eq - release) ** 2
+
+        def margin(t, y):
+            energy = (0.5 * self.m_s * y[2] ** 2 + 0.5 * self.m_us * y[3] ** 2
+                      + 0.5 * self.k_s * (y[0] - y[1] - x_eq) ** 2
+                      + 0.5 * k_line * (y[1] - z_eq) ** 2)
+            return threshold - energy
+
+        return margin
+
+    # --- stages ----------------------------------------------------------------------------
+
+    def _integrate(self, stage, rhs, t0, y0, events):
+        solution = solve_ivp(rhs, (t0, self.t_end), y0, method="DOP853", rtol=self.rtol,
+                             atol=self.atol, max_step=self.max_step, events=events)
+        if solution.status == -1:
+            raise RuntimeError(f"integration failed at t = {solution.t[-1]:g} s: "
+                               f"{solution.message}")
+        self.segments.append((stage, solution.t, solution.y, self._force_of_stage(stage),
+                              len(self.falls), self.impact_loss, self.surface))
+        fired = None
+        if solution.status == 1:
+            for index, times in enumerate(solution.t_events):
+                if events[index].terminal and len(times) and times[-1] == solution.t[-1]:
+                    fired = index
+        return solution, fired
+
+    def _force_of_stage(self, stage):
+        if stage == SINKAGE:
+            contact, surface = self.fall_soil.contact, self.surface
+            return lambda z_us, y: self.law(np.maximum(z_us - surface, 0.0), contact)
+        if stage == ELASTIC:
+            line = self.elastic_line
+            return lambda z_us, y: line[1] * np.maximum(0.0, 1 - line[3] * (line[0] - z_us)
+                                                       / line[2])
+        if stage == DWELL:
+            return lambda z_us, y: self.load(y)
+        return lambda z_us, y: np.zeros_like(z_us)
+
+    def sinkage(self, t, y):
+        solution, fired = self._integrate(
+            SINKAGE, self._rhs_free(self.virgin_force), t, y,
+            [_event(lambda t, y: y[3], -1), _event(lambda t, y: y[1] - self.surface
+                                                    - self.radius, +1)],
+        )
+        t, y = solution.t[-1], solution.y[:, -1].copy()
+        if fired is None:
+            return None
+        depth = y[1] - self.surface
+        if fired == 1:
+            self.law(depth * (1 + 1e-12), self.fall_soil.contact)  # raises the clear error
+        y[3] = 0.0
+        fall = self.falls[-1]
+        if depth >= fall["sinkage_max"]:
+            fall.update(sinkage_max=depth, sinkage_max_time=t,
+                        force_max=float(self.virgin_force(y[1])))
+        self._check_contact_angle(depth)
+        self.deepest = max(self.deepest, y[1])
+        if self.memory == "wong":
+            self._set_elastic_line(y[1])
+            return self.elastic, t, y
+        if self.load(y) < 0:
+            fall.update(dwell_start=t, dwell_end=t)
+            return self.liftoff, t, y
+        return self.dwell, t, y
+
+    def _check_contact_angle(self, depth):
+        law = self.scenario.options.force_law
+        angle = float(contact_half_angle(depth, self.radius))
+        if law in TRIANGULAR_LAWS and angle > TRIANGULAR_VALID_ANGLE:
+            message = (f"fall {len(self.falls)}: contact half-angle {math.degrees(angle):.1f} deg "
+                       f"passes 45 deg, where the {law!r} law stops holding; 'bekker-arc' holds "
+                       "to the wheel's radius")
+            if self.scenario.options.wide_contact == "error":
+                raise SoftfallInputError(message)
+            self._warn(message, ContactAngleWarning)
+
+    def dwell(self, t, y):
+        fall = self.falls[-1]
+        if np.isnan(fall["dwell_start"]):
+            fall["dwell_start"] = t
+        force_max = float(self.virgin_force(y[1]))
+        rest = self._dwell_rest_margin(force_max)
+        if rest(t, y) > 0:
+            fall["dwell_end"] = t
+            return self.finish("rest", t)
+        solution, fired = self._integrate(
+            DWELL, self._rhs_dwell, t, y,
+            [_event(lambda t, y: self.load(y), -1),
+             _event(lambda t, y: self.load(y) - force_max, +1),
+             _event(rest, +1)],
+        )
+        t, y = solution.t[-1], solution.y[:, -1].copy()
+        fall["dwell_end"] = t
+        if fired is None:
+            return None
+        return (self.liftoff, self.sinkage, lambda t, y: self.finish("rest", t))[fired], t, y
+
+    def elastic(self, t, y):
+        rest = self._elastic_rest_margin()
+        if rest(t, y) > 0:
+            return self.finish("rest", t)
+        z_a, _, _, _, release = self.elastic_line
+        solution, fired = self._integrate(
+            ELASTIC, self._rhs_free(self.elastic_force), t, y,
+            [_event(lambda t, y: y[1] - z_a, +1), _event(lambda t, y: y[1] - release, -1),
+             _event(rest, +1), _event(lambda t, y: y[3], -1, terminal=False)],
+        )
+        fall = self.falls[-1]
+        for t_low, y_low in zip(solution.t_events[3], solution.y_events[3], strict=True):
+            if y_low[1] > fall["sinkage_max"]:
+                fall.update(sinkage_max=y_low[1], sinkage_max_time=t_low,
+                            force_max=float(self.elastic_force(y_low[1])))
+        t, y = solution.t[-1], solution.y[:, -1].copy()
+        if fired is None:
+            return None
+        return (self.sinkage, self.liftoff, lambda t, y: self.finish("rest", t))[fired], t, y
+
+    def liftoff(self, t, y):
+        """The wheel leaves the soil: the fall's contact ends and the soil of the next fall is
+        set (Eqs. 9-14 with one more previous fall)."""
+        fall = self.falls[-1]
+        fall.update(liftoff_time=t, rut_depth=y[1])
+        self.fall_soil = self._soil(len(self.falls) + 1)
+        if self.memory == "reset":
+            touch_depth = y[1]
+        elif self.memory == "plastic":
+            touch_depth = self.deepest
+        else:
+            touch_depth = self.elastic_line[4]
+        return self.flight(t, y, touch_depth)
+
+    def flight(self, t, y, touch_depth):
+        solution, fired = self._integrate(
+            PULL_OUT, self._rhs_free(lambda z: 0.0), t, y,
+            [_event(lambda t, y: y[1] - touch_depth, +1), _event(lambda t, y: y[3], +1, False)],
+        )
+        apexes = solution.y_events[1]
+        if len(apexes):
+            self.falls[-1]["flight_apex"] = y[1] - float(np.min(apexes[:, 1]))
+        t, y = solution.t[-1], solution.y[:, -1].copy()
+        if fired is None:
+            return None
+        return self.touch, t, y
+
+    def touch(self, t, y):
+        """The wheel touches the soil: a new fall starts."""
+        if len(self.falls) >= self.scenario.run.max_falls:
+            return self.finish("max_falls", t)
+        if self.memory == "reset":
+            self.surface = y[1]
+        self._open_fall(t, y)
+        if self.memory == "reset":
+            return self.sinkage, t, y
+        if self.memory == "wong":
+            return self.elastic, t, y
+        # plastic: the wheel lands on the rigid bottom of its rut, an inelastic impact.
+        loss = 0.5 * self.m_us * y[3] ** 2
+        self.impact_loss += loss
+        self.falls[-1]["impact_loss"] = loss
+        y = y.copy()
+        y[3] = 0.0
+        load = self.load(y)
+        if load < 0:
+            self.falls[-1].update(dwell_start=t, dwell_end=t)
+            return self.liftoff, t, y
+        if load > float(self.virgin_force(y[1])):
+            return self.sinkage, t, y
+        return self.dwell, t, y
+
+    def _open_fall(self, t, y):
+        soil = self.fall_soil
+        self.falls.append(dict(
+            fall=len(self.falls) + 1, touch_time=t, wheel_speed_touch=y[3],
+            body_speed_touch=y[2], sinkage_touch=y[1] - self.surface,
+            sinkage_max=-np.inf, sinkage_max_time=np.nan, force_max=np.nan,
+            work_soil_start=y[4], impact_loss=0.0, dwell_start=np.nan, dwell_end=np.nan,
+            liftoff_time=np.nan, flight_apex=np.nan, rut_depth=np.nan,
+            k_z=soil.contact.k_z, unit_weight=soil.unit_weight, cohesion=soil.cohesion,
+            density=soil.density, k_c=soil.k_c, k_phi=soil.k_phi,
+        ))
+
+    def finish(self, reason, t):
+        self.reason, self.t_stop = reason, t
+        return None
+
+    def run(self) -> SimulationResult:
+        self.surface = 0.0
+        self.reason, self.t_stop = "t_end", self.t_end
+        self._open_fall(0.0, self.y0)
+        step = (self.sinkage, 0.0, self.y0)
+        while step is not None:
+            stage, t, y = step
+            step = stage(t, y)
+        return build_result(self.scenario, self.segments, self.falls, self.impact_loss,
+                            self.reason, self.warnings, STAGES)
+
+
+def simulate(scenario: Scenario) -> SimulationResult:
+    """Simulate repeated falls of the scenario's quarter rover on its soil (reference engine).
+
+    Ends at ``scenario.run.t_end``, after ``max_falls`` falls, or when the rover has come to
+    rest (MODEL.md); ``result.termination`` says which.
+    """
+    return _ReferenceRun(scenario).run()
