@@ -194,6 +194,8 @@ def build_result(scenario, segments, falls, impact_total, termination, warnings,
                                                           - table["sinkage_touch"])
     table["work_ratio"] = table["work_soil"] / table["work_triangle"]
     table["dwell_time"] = table["dwell_end"] - table["dwell_start"]
-    table["sinkage_max"] = table["sinkage_max"].replace(-np.inf, np.nan)
+    # The largest soil force of a fall includes the reaction that holds the wheel in dwell.
+    largest = series.groupby("fall")["soil_force [N]"].max()
+    table["force_max"] = np.fmax(table["force_max"], table["fall"].map(largest))
     table = table[list(FALL_COLUMNS)].rename(columns=FALL_COLUMNS)
     return SimulationResult(scenario, table, series, energy, termination, residual, warnings)

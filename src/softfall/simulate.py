@@ -350,7 +350,7 @@ class _ReferenceRun:
         self.falls.append(dict(
             fall=len(self.falls) + 1, touch_time=t, wheel_speed_touch=y[3],
             body_speed_touch=y[2], sinkage_touch=y[1] - self.surface,
-            sinkage_max=-np.inf, sinkage_max_time=np.nan, force_max=np.nan,
+            sinkage_max=y[1] - self.surface, sinkage_max_time=t, force_max=0.0,
             work_soil_start=y[4], impact_loss=0.0, dwell_start=np.nan, dwell_end=np.nan,
             liftoff_time=np.nan, flight_apex=np.nan, rut_depth=np.nan,
             k_z=soil.contact.k_z, unit_weight=soil.unit_weight, cohesion=soil.cohesion,

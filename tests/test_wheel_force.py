@@ -1,0 +1,103 @@
+"""Eqs. (17-24) and the arc integral: closed forms, limits and a second quadrature."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from softfall import get_soil
+from softfall.errors import SinkageBeyondRadiusError
+from softfall.wheel_force import (
+    TRIANGLE_FACTOR,
+    bekker_arc_small_angle_factor,
+    contact_from_bekker,
+    geometry_factor,
+    normal_force_bekker_arc,
+    normal_force_triangular,
+    normal_force_triangular_exact,
+    sinkage_modulus,
+)
+
+
+def _contact(name="dry-sand", radius=0.2, width=0.15, m=0.0):
+    soil = get_soil(name)
+    return soil, contact_from_bekker(radius, width, soil.n, soil.k_c, soil.k_phi, m)
+
+
+def test_k_z_by_hand_for_dry_sand():
+    # Eq. (22-23) with m = 0: k_z = f sqrt(r) (k_c + b k_phi)
+    # = 1.4286 * 0.4472136 * (990 + 0.15 * 1528400) = 0.63888935 * 230250 = 147104.3
+    _, contact = _contact()
+    assert contact.k_z == pytest.approx(147104.3, rel=1e-6)
+
+
+def test_reece_form_of_eq_23_equals_bekker_form():
+    soil, contact = _contact(m=0.39)
+    radius, width = 0.2, 0.15
+    c_kc = width ** (soil.n - 1) * soil.k_c  # c k'_c by Eq. (5)
+    gamma_kphi = width ** (soil.n - 1) * soil.k_phi  # gamma k'_phi by Eq. (5)
+    assert sinkage_modulus(radius, width, soil.n, c_kc, gamma_kphi, 0.39) == pytest.approx(
+        contact.k_z, rel=1e-14)
+    assert geometry_factor(radius, width, soil.n, 0.39) == pytest.approx(
+        TRIANGLE_FACTOR * math.sqrt(radius) * (2 * radius) ** 0.39 / width ** (soil.n - 1),
+        rel=1e-14)
+
+
+def test_triangular_tends_to_sqrt2_form_of_eq_19():
+    # As z/r -> 0, Eq. (17) tends to sqrt(2) b S_m sqrt(r z); the paper's f = 1.4286 is 1.02 %
+    # above sqrt(2). At z/r = 1e-6 the remaining geometric error is O(z/r).
+    _, contact = _contact()
+    z = 0.2e-6
+    ratio = normal_force_triangular_exact(z, contact) / normal_force_triangular(z, contact)
+    assert ratio == pytest.approx(math.sqrt(2) / TRIANGLE_FACTOR, rel=1e-6)
+    assert 1 - ratio == pytest.approx(0.0101, abs=1e-4)
+
+
+def test_triangular_exact_equals_eq_17():
+    soil, contact = _contact()
+    z, r, b = 0.03, 0.2, 0.15
+    theta = math.acos(1 - z / r)
+    s_m = (soil.k_c / b + soil.k_phi) * z**soil.n
+    assert normal_force_triangular_exact(z, contact) == pytest.approx(
+        r * b * s_m * 2 * (1 - math.cos(theta)) / theta, rel=1e-13)
+
+
+@pytest.mark.parametrize("name", ["dry-sand", "lete-sand", "clay", "heavy-clay"])
+@pytest.mark.parametrize("depth", [1e-4, 0.01, 0.05, 0.12, 0.199])
+def test_bekker_arc_matches_adaptive_quadrature(name, depth):
+    soil, contact = _contact(name)
+    r, b = 0.2, 0.15
+    theta_1 = math.acos(1 - depth / r)
+
+    def integrand(theta):
+        return (r * (math.cos(theta) - math.cos(theta_1))) ** soil.n * math.cos(theta)
+
+    reference = 2 * b * r * contact.pressure_coefficient * quad(
+        integrand, 0, theta_1, epsabs=0, epsrel=1e-13, limit=200)[0]
+    assert normal_force_bekker_arc(depth, contact) == pytest.approx(reference, rel=1e-11)
+
+
+def test_bekker_arc_small_sinkage_closed_form():
+    soil, contact = _contact()
+    z = 2e-7  # z/r = 1e-6: the closed form's relative error is O(z/r)
+    closed = bekker_arc_small_angle_factor(soil.n) * math.sqrt(0.2) * (
+        soil.k_c + 0.15 * soil.k_phi) * z ** (soil.n + 0.5)
+    assert normal_force_bekker_arc(z, contact) == pytest.approx(closed, rel=1e-5)
+    # MODEL.md: at n = 1.1 the arc law is 1.28 times the paper's force
+    assert bekker_arc_small_angle_factor(1.1) / TRIANGLE_FACTOR == pytest.approx(1.28, abs=0.005)
+
+
+def test_forces_are_vectorised_and_zero_at_zero():
+    _, contact = _contact()
+    z = np.array([0.0, 0.01, 0.02])
+    for law in (normal_force_triangular, normal_force_triangular_exact, normal_force_bekker_arc):
+        forces = law(z, contact)
+        assert forces.shape == (3,) and forces[0] == 0.0 and np.all(np.diff(forces) > 0)
+
+
+def test_past_the_radius_is_a_clear_error():
+    _, contact = _contact()
+    for law in (normal_force_triangular, normal_force_triangular_exact, normal_force_bekker_arc):
+        with pytest.raises(SinkageBeyondRadiusError, match="exceeds the wheel radius"):
+            law(0.21, contact)
