@@ -1,7 +1,8 @@
 import pytest
-from helpers import EXAMPLES
 
 from softfall import load_scenario
+
+from helpers import EXAMPLES
 
 
 @pytest.fixture

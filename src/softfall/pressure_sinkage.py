@@ -124,7 +124,7 @@ def bekker_from_reece(k_c_prime, k_phi_prime, n, b, c, gamma):
 
 
 def upadhyaya_from_bekker(k_c, k_phi, n, b):
-    r"""Upadhyaya's constants from Bekker's, Eq. (5): :math:`k_1 = c k'_c`, :math:`k_2 = \gamma k'_\phi`.
+    r"""Upadhyaya's constants from Bekker's, Eq. (5): ``k_1 = c k'_c``, ``k_2 = gamma k'_phi``.
 
     That is ``k_1 = b^(n-1) k_c`` [Pa] and ``k_2 = b^(n-1) k_phi`` [Pa/m]. Returns ``(k_1, k_2)``.
     """
@@ -133,6 +133,6 @@ def upadhyaya_from_bekker(k_c, k_phi, n, b):
 
 
 def bekker_from_upadhyaya(k_1, k_2, n, b):
-    """Bekker's moduli from Upadhyaya's constants, the inverse of Eq. (5). Returns ``(k_c, k_phi)``."""
+    """Bekker's moduli from Upadhyaya's constants, inverse of Eq. (5). Returns ``(k_c, k_phi)``."""
     scale = np.power(b, 1.0 - n)
     return scale * k_1, scale * k_2

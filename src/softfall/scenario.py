@@ -123,7 +123,8 @@ def check_scenario(scenario: Scenario) -> None:
         raise SoftfallInputError(
             f"model.soil_change = {options.soil_change!r} needs the multipass coefficients of "
             f"Eqs. (9-10), and soil {soil.name!r} lacks some: add 'multipass_k1 [-]', "
-            "'multipass_k2 [-]', 'multipass_k3 [-]' to [soil] (Table 2 gives 0.1178, 0.1672, 0.0348)"
+            "'multipass_k2 [-]', 'multipass_k3 [-]' to [soil] (Table 2 gives 0.1178, 0.1672, "
+            "0.0348)"
         )
     if options.soil_change == "density-law" and soil.moduli != "density-law":
         raise SoftfallInputError(
