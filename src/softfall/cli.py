@@ -48,7 +48,8 @@ def clean_errors(command):
         try:
             return command(*args, **kwargs)
         except SoftfallInputError as error:
-            errors.print(f"[bold red]error:[/] {error}", highlight=False, soft_wrap=True)
+            errors.print(f"[bold red]error:[/] {escape(str(error))}", highlight=False,
+                         soft_wrap=True)
             sys.exit(2)
 
     return wrapper
@@ -99,7 +100,7 @@ def run(scenario, out_dir, force):
     console.print(f"ended by: {result.termination}   energy residual: "
                   f"{result.energy_residual:.2e} (relative)")
     for message in result.warnings:
-        errors.print(f"[yellow]warning:[/] {message}", highlight=False, soft_wrap=True)
+        errors.print(f"[yellow]warning:[/] {escape(message)}", highlight=False, soft_wrap=True)
     if out_dir is not None:
         written = result.save(out_dir, force=force)
         console.print("wrote " + ", ".join(str(p) for p in written), highlight=False)
