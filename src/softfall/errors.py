@@ -35,3 +35,7 @@ def require_finite(field: str, value, *, positive: bool = False, nonnegative: bo
     if nonnegative and not value >= 0:
         raise SoftfallInputError(f"{field} = {value!r}: must be >= 0")
     return value
+
+
+class UnloadingLineWarning(UserWarning):
+    """Wong's unloading stiffness was too soft to keep the soil from giving back energy."""

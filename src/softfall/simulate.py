@@ -17,7 +17,12 @@ import warnings
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .errors import ContactAngleWarning, ExtrapolationWarning, SoftfallInputError
+from .errors import (
+    ContactAngleWarning,
+    ExtrapolationWarning,
+    SoftfallInputError,
+    UnloadingLineWarning,
+)
 from .results import SimulationResult, build_result
 from .scenario import Scenario
 from .soil_change import DENSITY_LAW_RANGE, soil_of_fall
@@ -26,6 +31,7 @@ from .wheel_force import (
     TRIANGULAR_LAWS,
     TRIANGULAR_VALID_ANGLE,
     contact_half_angle,
+    wong_unloading_line,
 )
 
 #: Stage codes in the time series.
@@ -61,7 +67,7 @@ class _ReferenceRun:
         self.segments: list[tuple] = []
         self.impact_loss = 0.0
         self.deepest = 0.0  # deepest sinkage below the original surface so far [m]
-        self.elastic_line = None  # (z_A, F_A, p_A, k_A, z_release) of Wong's unloading
+        self.elastic_line = None  # Wong's unloading line of the deepest sinkage so far
         self.fall_soil = self._soil(1)
 
         v0 = scenario.touch_speed
@@ -116,23 +122,15 @@ class _ReferenceRun:
         memory counts from (the law of MODEL.md with this fall's soil)."""
         return self.law(np.maximum(depth - self.surface, 0.0), self.fall_soil.contact)
 
-    def elastic_force(self, z_us):
-        """Wong's unloading/reloading line on the wheel: ``F_A max(0, 1 - k_A (z_A - z)/p_A)``."""
-        z_a, f_a, p_a, k_a, _ = self.elastic_line
-        return f_a * np.maximum(0.0, 1.0 - k_a * (z_a - z_us) / p_a)
-
     def _set_elastic_line(self, z_a):
         soil = self.scenario.soil
-        contact = self.fall_soil.contact
-        p_a = contact.pressure_coefficient * z_a**contact.n
-        k_a = soil.wong_k0 + soil.wong_kuA * z_a
-        if not k_a > 0:
-            raise SoftfallInputError(
-                f"soil {soil.name!r}: Wong's k_A = k_0 + k_uA z_A = {k_a:g} Pa/m at z_A = "
-                f"{z_a:g} m: must be > 0"
-            )
-        release = max(z_a - p_a / k_a, 0.0)
-        self.elastic_line = (z_a, float(self.law(z_a, contact)), p_a, k_a, release)
+        self.elastic_line, raised = wong_unloading_line(
+            self.law, self.fall_soil.contact, z_a, soil.wong_k0, soil.wong_kuA)
+        if raised:
+            self._warn(f"soil {soil.name!r}: Wong's k_A = k_0 + k_uA z_A is too soft at small "
+                       "sinkage for the wheel's unloading line to stay under the virgin curve; "
+                       "its slope was raised to the least that does (no energy is created)",
+                       UnloadingLineWarning)
 
     def _rhs_free(self, force):
         m_s, m_us, g, c_s = self.m_s, self.m_us, self.g, self.c_s
@@ -169,9 +167,9 @@ class _ReferenceRun:
     def _elastic_rest_margin(self):
         """Positive once the energy about the equilibrium on Wong's elastic line is below what
         it takes to reach either end of the line (the line is a linear spring)."""
-        z_a, f_a, p_a, k_a, release = self.elastic_line
-        k_line = f_a * k_a / p_a
-        z_eq = z_a - (1.0 - self.weight / f_a) * p_a / k_a
+        line = self.elastic_line
+        z_a, release, k_line = line.depth, line.release, line.slope
+        z_eq = release + self.weight / k_line
         x_eq = self.m_s * self.g / self.k_s
         if not release < z_eq < z_a:
             return lambda t, y: -1.0
@@ -208,8 +206,7 @@ class _ReferenceRun:
             return lambda z_us, y: self.law(np.maximum(z_us - surface, 0.0), contact)
         if stage == ELASTIC:
             line = self.elastic_line
-            return lambda z_us, y: line[1] * np.maximum(0.0, 1 - line[3] * (line[0] - z_us)
-                                                       / line[2])
+            return lambda z_us, y: line(z_us)
         if stage == DWELL:
             return lambda z_us, y: self.load(y)
         return lambda z_us, y: np.zeros_like(z_us)
@@ -277,9 +274,9 @@ class _ReferenceRun:
         rest = self._elastic_rest_margin()
         if rest(t, y) > 0:
             return self.finish("rest", t)
-        z_a, _, _, _, release = self.elastic_line
+        z_a, release = self.elastic_line.depth, self.elastic_line.release
         solution, fired = self._integrate(
-            ELASTIC, self._rhs_free(self.elastic_force), t, y,
+            ELASTIC, self._rhs_free(self.elastic_line), t, y,
             [_event(lambda t, y: y[1] - z_a, +1), _event(lambda t, y: y[1] - release, -1),
              _event(rest, +1), _event(lambda t, y: y[3], -1, terminal=False)],
         )
@@ -287,7 +284,7 @@ class _ReferenceRun:
         for t_low, y_low in zip(solution.t_events[3], solution.y_events[3], strict=True):
             if y_low[1] > fall["sinkage_max"]:
                 fall.update(sinkage_max=y_low[1], sinkage_max_time=t_low,
-                            force_max=float(self.elastic_force(y_low[1])))
+                            force_max=float(self.elastic_line(y_low[1])))
         t, y = solution.t[-1], solution.y[:, -1].copy()
         if fired is None:
             return None
@@ -304,18 +301,25 @@ class _ReferenceRun:
         elif self.memory == "plastic":
             touch_depth = self.deepest
         else:
-            touch_depth = self.elastic_line[4]
+            touch_depth = self.elastic_line.release
         return self.flight(t, y, touch_depth)
 
     def flight(self, t, y, touch_depth):
-        solution, fired = self._integrate(
-            PULL_OUT, self._rhs_free(lambda z: 0.0), t, y,
+        """Both masses fly (F = 0). Ascent to the wheel's apex first, then descent to the touch:
+        the touch event then starts strictly below zero, so a hop shorter than one step is
+        found at its landing and not mistaken for the lift-off instant."""
+        free = self._rhs_free(lambda z: 0.0)
+        ascent, fired = self._integrate(PULL_OUT, free, t, y, [_event(lambda t, y: y[3], +1)])
+        t, y_apex = ascent.t[-1], ascent.y[:, -1].copy()
+        if fired is None:
+            return None
+        descent, fired = self._integrate(
+            PULL_OUT, free, t, y_apex,
             [_event(lambda t, y: y[1] - touch_depth, +1), _event(lambda t, y: y[3], +1, False)],
         )
-        apexes = solution.y_events[1]
-        if len(apexes):
-            self.falls[-1]["flight_apex"] = y[1] - float(np.min(apexes[:, 1]))
-        t, y = solution.t[-1], solution.y[:, -1].copy()
+        highest = min([y_apex[1], *(state[1] for state in descent.y_events[1])])
+        self.falls[-1]["flight_apex"] = y[1] - highest
+        t, y = descent.t[-1], descent.y[:, -1].copy()
         if fired is None:
             return None
         return self.touch, t, y

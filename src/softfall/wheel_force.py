@@ -163,3 +163,45 @@ FORCE_LAWS = {
 
 #: Laws that rest on the triangular stress distribution, valid up to 45 degrees.
 TRIANGULAR_LAWS = ("triangular", "triangular-exact")
+
+
+@dataclass(frozen=True)
+class UnloadingLine:
+    """Wong's unloading and reloading line on the wheel (Eqs. 7-8; MODEL.md, memory ``wong``).
+
+    ``F = max(0, F_A - slope (z_A - z))`` for sinkage ``z <= z_A`` [m]; ``depth`` is ``z_A``
+    [m], ``force`` is ``F_A`` [N], ``slope`` [N/m].
+    """
+
+    depth: float
+    force: float
+    slope: float
+
+    @property
+    def release(self) -> float:
+        """Sinkage where the line reaches zero force, ``z_r`` [m]."""
+        return self.depth - self.force / self.slope
+
+    def __call__(self, sinkage):
+        return np.maximum(0.0, self.force - self.slope * (self.depth - sinkage))
+
+
+def wong_unloading_line(law, contact: Contact, z_a: float, k_0: float, k_ua: float):
+    """The wheel's unloading line from ``z_A`` and whether its slope had to be raised.
+
+    MODEL.md: ``F = F_A max(0, 1 - k_A (z_A - z)/p_A)`` with ``k_A = k_0 + k_uA z_A`` (Eq. 8)
+    and ``p_A`` the bottom pressure at ``z_A``: a line of slope ``F_A k_A / p_A``, zero at
+    ``z_r = z_A - p_A/k_A``. Where that slope is below both the secant ``F_A/z_A`` and the
+    tangent ``dF/dz`` of the virgin curve at ``z_A``, the line would leave the soil above its
+    original surface or run above the virgin curve, and the soil would give back more energy than
+    it took (small ``z_A`` with ``n < 1`` always does). There the slope is raised to the larger
+    of the two, the least that keeps the line under the virgin curve; MODEL.md is silent on it.
+    """
+    force_a = float(law(z_a, contact))
+    pressure_a = contact.pressure_coefficient * z_a**contact.n
+    wong_slope = force_a * (k_0 + k_ua * z_a) / pressure_a
+    step = 1e-6 * z_a  # second-order backward difference, never past z_A
+    tangent = float(3 * law(z_a, contact) - 4 * law(z_a - step, contact)
+                    + law(z_a - 2 * step, contact)) / (2 * step)
+    floor = max(force_a / z_a, tangent)
+    return UnloadingLine(z_a, force_a, max(wong_slope, floor)), wong_slope < floor
