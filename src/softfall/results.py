@@ -35,6 +35,7 @@ FALL_COLUMNS = {
     "dwell_time": "dwell_time [s]",
     "liftoff_time": "liftoff_time [s]",
     "flight_apex": "flight_apex [m]",
+    "flight_apex_time": "flight_apex_time [s]",
     "rut_depth": "rut_depth [m]",
     "k_z": "k_z [N/m^(n+1/2)]",
     "unit_weight": "unit_weight [N/m^3]",

@@ -317,8 +317,9 @@ class _ReferenceRun:
             PULL_OUT, free, t, y_apex,
             [_event(lambda t, y: y[1] - touch_depth, +1), _event(lambda t, y: y[3], +1, False)],
         )
-        highest = min([y_apex[1], *(state[1] for state in descent.y_events[1])])
-        self.falls[-1]["flight_apex"] = y[1] - highest
+        apexes = [(t, y_apex), *zip(descent.t_events[1], descent.y_events[1], strict=True)]
+        apex_time, apex_state = min(apexes, key=lambda apex: apex[1][1])
+        self.falls[-1].update(flight_apex=y[1] - apex_state[1], flight_apex_time=apex_time)
         t, y = descent.t[-1], descent.y[:, -1].copy()
         if fired is None:
             return None
@@ -356,7 +357,7 @@ class _ReferenceRun:
             body_speed_touch=y[2], sinkage_touch=y[1] - self.surface,
             sinkage_max=y[1] - self.surface, sinkage_max_time=t, force_max=0.0,
             work_soil_start=y[4], impact_loss=0.0, dwell_start=np.nan, dwell_end=np.nan,
-            liftoff_time=np.nan, flight_apex=np.nan, rut_depth=np.nan,
+            liftoff_time=np.nan, flight_apex=np.nan, flight_apex_time=np.nan, rut_depth=np.nan,
             k_z=soil.contact.k_z, unit_weight=soil.unit_weight, cohesion=soil.cohesion,
             density=soil.density, k_c=soil.k_c, k_phi=soil.k_phi,
         ))
