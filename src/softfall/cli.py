@@ -107,6 +107,32 @@ def run(scenario, out_dir, force):
 
 
 @main.command()
+@click.option("--scenario", "scenario_path", type=click.Path(path_type=Path),
+              default=Path(__file__).resolve().parent / "data" / "scenarios" / "paper.toml",
+              show_default="the bundled examples/paper.toml",
+              help="The paper scenario to run (constant and changing soil are both run).")
+@click.option("--out", "out_dir", type=click.Path(path_type=Path), default=Path("paper-report"),
+              show_default=True, help="Folder to write report.html, report.md and the data into.")
+@click.option("--force", is_flag=True, help="Overwrite an existing report.")
+@clean_errors
+def paper(scenario_path, out_dir, force):
+    """Reproduce the paper's figures, tables and claims in one report (HTML and Markdown)."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from .report import build_report, refuse_clobber
+
+    refuse_clobber(out_dir, force)
+    with Progress(TextColumn("{task.description:<40}"), BarColumn(), TimeElapsedColumn(),
+                  console=errors) as bar:
+        task = bar.add_task("paper report", total=1.0)
+        report = build_report(scenario_path, out_dir, force=force,
+                              progress=lambda what, done: bar.update(task, completed=done,
+                                                                     description=what))
+    console.print(f"wrote {report} (open it in a browser), {out_dir / 'report.md'}, and the "
+                  f"data of every figure and table under {out_dir}", highlight=False)
+
+
+@main.command()
 @click.option("--file", "soil_file", type=click.Path(path_type=Path),
               help="List the sets of this soil file instead of the built-in ones.")
 @clean_errors
