@@ -6,10 +6,11 @@ from dataclasses import replace
 
 import matplotlib.image
 import pytest
-from helpers import EXAMPLES, modified
 
 from softfall import load_scenario
-from softfall.report import _simulate, _with, build_report, check_claims
+from softfall.report import build_report, check_claims, simulate_quietly, with_options
+
+from helpers import EXAMPLES, modified
 
 REDUCED = (EXAMPLES / "paper.toml").read_text().replace(
     '"t_end [s]" = 3.0', '"t_end [s]" = 1.2').replace("max_falls = 8", "max_falls = 4")
@@ -71,9 +72,9 @@ def test_report_refuses_to_overwrite(report):
 
 
 def _claims(scenario):
-    changing = _simulate(scenario)
-    constant = _simulate(_with(scenario, soil_change="none"))
-    linear = _simulate(replace(scenario, soil=replace(scenario.soil, n=0.5)))
+    changing = simulate_quietly(scenario)
+    constant = simulate_quietly(with_options(scenario, soil_change="none"))
+    linear = simulate_quietly(replace(scenario, soil=replace(scenario.soil, n=0.5)))
     return check_claims(scenario, constant, changing, linear)
 
 

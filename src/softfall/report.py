@@ -11,7 +11,6 @@ figure and table as CSV.
 import base64
 import html
 import io
-import math
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -55,13 +54,13 @@ class Claim:
     numbers: dict = field(default_factory=dict)
 
 
-def _with(scenario: Scenario, **options) -> Scenario:
+def with_options(scenario: Scenario, **options) -> Scenario:
     from dataclasses import replace
 
     return replace(scenario, options=replace(scenario.options, **options))
 
 
-def _simulate(scenario):
+def simulate_quietly(scenario):
     with warnings.catch_warnings(record=True):
         warnings.simplefilter("always")
         return simulate(scenario)
@@ -256,11 +255,11 @@ def sensitivity_grid(scenario: Scenario, heights, gravities, advance) -> pd.Data
     for gravity in gravities:
         for height in heights:
             base = replace(scenario, drop_height=height, gravity=gravity)
-            constant = _simulate(_with(base, soil_change="none"))
+            constant = simulate_quietly(with_options(base, soil_change="none"))
             for law in SOIL_CHANGES:
                 if law == "density-law" and base.soil.moduli != "density-law":
                     continue
-                changing = _simulate(_with(base, soil_change=law))
+                changing = simulate_quietly(with_options(base, soil_change=law))
                 rows.append({"soil change": law, "gravity [m/s^2]": gravity,
                              "drop_height [m]": height, "falls": len(changing.falls),
                              "sinkage difference [-]": case_difference(constant, changing)})
@@ -364,10 +363,10 @@ def build_report(scenario_path, out_dir, *, force=False, heights=GRID_HEIGHTS,
         if progress:
             progress(what, done[0] / total)
 
-    changing = _simulate(scenario)
-    constant = _simulate(_with(scenario, soil_change="none"))
+    changing = simulate_quietly(scenario)
+    constant = simulate_quietly(with_options(scenario, soil_change="none"))
     from dataclasses import replace
-    linear = _simulate(replace(scenario, soil=replace(scenario.soil, n=0.5)))
+    linear = simulate_quietly(replace(scenario, soil=replace(scenario.soil, n=0.5)))
     advance("paper cases")
     claims = check_claims(scenario, constant, changing, linear)
     tables = regenerate_tables(scenario)
@@ -402,14 +401,14 @@ def build_report(scenario_path, out_dir, *, force=False, heights=GRID_HEIGHTS,
              "rut_depth [m]": ("rut depth [mm]", 1e3)}
     by_law = {}
     for law in ("triangular", "triangular-exact", "bekker-arc"):
-        by_law[law] = _simulate(_with(scenario, force_law=law))
+        by_law[law] = simulate_quietly(with_options(scenario, force_law=law))
         advance(f"law {law}")
     by_memory = {}
     for memory in ("reset", "plastic", "wong"):
         if memory == "wong" and not soil.has_wong:
             advance(f"memory {memory}: soil has no Wong moduli")
             continue
-        by_memory[memory] = _simulate(_with(scenario, memory=memory))
+        by_memory[memory] = simulate_quietly(with_options(scenario, memory=memory))
         advance(f"memory {memory}")
     figures["beyond_force_laws"] = plots.per_fall_comparison(
         by_law, shown, "Force laws on the paper's scenario (memory 'reset', changing soil)")
