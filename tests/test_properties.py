@@ -8,6 +8,7 @@ from hypothesis import strategies as st
 
 from softfall import Options, Rover, Run, Scenario, Soil, Wheel, simulate
 from softfall.errors import SinkageBeyondRadiusError
+from softfall.simulate import LOAD_TOLERANCE
 
 scenarios = st.builds(
     lambda m_s, m_us, k_s, zeta, h, g, n, k_phi, law, memory: Scenario(
@@ -39,8 +40,12 @@ def test_physical_behaviour(scenario):
     tolerance = 1e-8 * scale
 
     assert (series["sinkage [m]"] >= 0).all()
-    in_contact = series["stage"].isin(["sinkage", "elastic", "dwell"])
-    assert (series.loc[in_contact, "soil_force [N]"] >= -tolerance).all()
+    sinking = series["stage"].isin(["sinkage", "elastic"])
+    assert (series.loc[sinking, "soil_force [N]"] >= -tolerance).all()
+    # in dwell the reaction may dip to the lift-off threshold, -LOAD_TOLERANCE times the weight
+    weight = (scenario.rover.sprung_mass + scenario.rover.unsprung_mass) * scenario.gravity
+    dwell = series["stage"] == "dwell"
+    assert (series.loc[dwell, "soil_force [N]"] >= -LOAD_TOLERANCE * weight - tolerance).all()
     assert (series.loc[series["stage"] == "pull-out", "soil_force [N]"] == 0).all()
 
     assert np.all(np.diff(series["time [s]"]) >= 0)

@@ -167,27 +167,14 @@ def energy_audit(scenario, series: pd.DataFrame, impact_loss) -> tuple[pd.DataFr
     return frame, float(np.max(np.abs(frame["residual [-]"])))
 
 
-def build_result(scenario, segments, falls, impact_total, termination, warnings, stages):
-    """Assemble a :class:`SimulationResult` from the engine's stage segments and fall records.
+def build_result(scenario, series: pd.DataFrame, falls, termination, warnings):
+    """Assemble a :class:`SimulationResult` from an engine's samples and fall records.
 
-    `segments` are ``(stage code, t, y, force(z_us, y), fall number, impact loss so far,
-    surface the sinkage is counted from)``; sinkage is 0 while the wheel is airborne.
+    `series` has the time-series columns plus ``soil_work [J]``, ``damper_work [J]`` and
+    ``impact`` (cumulative impact loss [J]); `falls` is a list of dicts or a DataFrame with the
+    keys of :data:`FALL_COLUMNS` that engines record (``work_soil_start`` instead of the works).
     """
-    pieces = []
-    for stage, t, y, force, fall, impact, surface in segments:
-        z_us = y[1]
-        soil_force = np.broadcast_to(np.asarray(force(z_us, y), dtype=float), t.shape)
-        airborne = stages[stage] == "pull-out"
-        sinkage = np.zeros_like(z_us) if airborne else np.maximum(z_us - surface, 0.0)
-        pieces.append(pd.DataFrame({
-            "time [s]": t, "z_s [m]": y[0], "z_us [m]": z_us, "v_s [m/s]": y[2],
-            "v_us [m/s]": y[3], "soil_force [N]": soil_force, "sinkage [m]": sinkage,
-            "stage": stages[stage], "fall": fall,
-            "soil_work [J]": y[4], "damper_work [J]": y[5], "impact": impact,
-        }))
-    series = pd.concat(pieces, ignore_index=True)
     energy, residual = energy_audit(scenario, series, series.pop("impact"))
-
     table = pd.DataFrame(falls)
     end_work = list(table["work_soil_start"].iloc[1:]) + [float(energy["soil_work [J]"].iloc[-1])]
     table["work_soil"] = np.asarray(end_work) - table["work_soil_start"]
@@ -195,8 +182,6 @@ def build_result(scenario, segments, falls, impact_total, termination, warnings,
                                                           - table["sinkage_touch"])
     table["work_ratio"] = table["work_soil"] / table["work_triangle"]
     table["dwell_time"] = table["dwell_end"] - table["dwell_start"]
-    # The largest soil force of a fall includes the reaction that holds the wheel in dwell.
-    largest = series.groupby("fall")["soil_force [N]"].max()
-    table["force_max"] = np.fmax(table["force_max"], table["fall"].map(largest))
+    table["fall"] = table["fall"].astype(int)
     table = table[list(FALL_COLUMNS)].rename(columns=FALL_COLUMNS)
     return SimulationResult(scenario, table, series, energy, termination, residual, warnings)

@@ -15,7 +15,9 @@ import math
 import warnings
 
 import numpy as np
+import pandas as pd
 from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
 
 from .errors import (
     ContactAngleWarning,
@@ -38,14 +40,26 @@ from .wheel_force import (
 SINKAGE, DWELL, PULL_OUT, ELASTIC = 1, 2, 3, 4
 STAGES = {SINKAGE: "sinkage", DWELL: "dwell", PULL_OUT: "pull-out", ELASTIC: "elastic"}
 
+#: The wheel lifts off when the load it puts on the soil falls below -LOAD_TOLERANCE times the
+#: rover's weight: a load within rounding of zero is no pull-out (it would hop by nothing).
+LOAD_TOLERANCE = 1e-9
+
 #: Steps are at most this fraction of the shortest natural period.
 STEP_FRACTION = 1.0 / 20.0
 
 
-def _event(function, direction, terminal=True):
-    function.direction = direction
-    function.terminal = terminal
-    return function
+def _event(function, direction, terminal=True, start=None):
+    """An event for solve_ivp. With `start`, the piece begins on the event's boundary: its value
+    there counts as before the crossing, so that a crossing within the first step is found
+    inside it rather than at the start (a root at the start is none)."""
+    if start is None:
+        event = function
+    else:
+        def event(t, y):
+            return function(t, y) if t > start else -direction * 1e-300
+    event.direction = direction
+    event.terminal = terminal
+    return event
 
 
 class _ReferenceRun:
@@ -58,6 +72,7 @@ class _ReferenceRun:
         self.k_s, self.c_s = rover.suspension_stiffness, rover.suspension_damping
         self.g = scenario.gravity
         self.weight = (self.m_s + self.m_us) * self.g
+        self.load_tolerance = LOAD_TOLERANCE * self.weight
         self.radius = wheel.radius
         self.law = FORCE_LAWS[options.force_law]
         self.memory = options.memory
@@ -187,7 +202,8 @@ class _ReferenceRun:
 
     def _integrate(self, stage, rhs, t0, y0, events):
         solution = solve_ivp(rhs, (t0, self.t_end), y0, method="DOP853", rtol=self.rtol,
-                             atol=self.atol, max_step=self.max_step, events=events)
+                             atol=self.atol, max_step=self.max_step, events=events,
+                             dense_output=True)
         if solution.status == -1:
             raise RuntimeError(f"integration failed at t = {solution.t[-1]:g} s: "
                                f"{solution.message}")
@@ -199,6 +215,21 @@ class _ReferenceRun:
                 if events[index].terminal and len(times) and times[-1] == solution.t[-1]:
                     fired = index
         return solution, fired
+
+    def _crossed_before_turn(self, solution, level, beyond_is_deeper):
+        """A monotone piece that ended at a turn of the wheel beyond `level` crossed it inside
+        its last step and came back before the step's end, where events are checked. Locate the
+        crossing on the dense output, cut the piece there and return its (t, y), else None."""
+        t_turn, depth = solution.t[-1], solution.y[1, -1]
+        if (depth > level) != beyond_is_deeper or depth == level:
+            return None
+        t_cross = brentq(lambda s: solution.sol(s)[1] - level, solution.t[-2], t_turn,
+                         xtol=1e-15, rtol=4 * np.finfo(float).eps)
+        y_cross = solution.sol(t_cross)
+        stage, t, y, *rest = self.segments[-1]
+        self.segments[-1] = (stage, np.append(t[:-1], t_cross),
+                             np.column_stack([y[:, :-1], y_cross]), *rest)
+        return t_cross, y_cross
 
     def _force_of_stage(self, stage):
         if stage == SINKAGE:
@@ -214,7 +245,7 @@ class _ReferenceRun:
     def sinkage(self, t, y):
         solution, fired = self._integrate(
             SINKAGE, self._rhs_free(self.virgin_force), t, y,
-            [_event(lambda t, y: y[3], -1), _event(lambda t, y: y[1] - self.surface
+            [_event(lambda t, y: y[3], -1, start=t), _event(lambda t, y: y[1] - self.surface
                                                     - self.radius, +1)],
         )
         t, y = solution.t[-1], solution.y[:, -1].copy()
@@ -233,7 +264,7 @@ class _ReferenceRun:
         if self.memory == "wong":
             self._set_elastic_line(y[1])
             return self.elastic, t, y
-        if self.load(y) < 0:
+        if self.load(y) < -self.load_tolerance:
             fall.update(dwell_start=t, dwell_end=t)
             return self.liftoff, t, y
         return self.dwell, t, y
@@ -260,7 +291,7 @@ class _ReferenceRun:
             return self.finish("rest", t)
         solution, fired = self._integrate(
             DWELL, self._rhs_dwell, t, y,
-            [_event(lambda t, y: self.load(y), -1),
+            [_event(lambda t, y: self.load(y) + self.load_tolerance, -1),
              _event(lambda t, y: self.load(y) - force_max, +1),
              _event(rest, +1)],
         )
@@ -271,24 +302,46 @@ class _ReferenceRun:
         return (self.liftoff, self.sinkage, lambda t, y: self.finish("rest", t))[fired], t, y
 
     def elastic(self, t, y):
+        """On Wong's elastic line, the wheel moving up (from its deepest point)."""
+        return self._elastic(t, y, ascending=True)
+
+    def elastic_down(self, t, y):
+        """On Wong's elastic line, the wheel moving down (from a touch or its highest point)."""
+        return self._elastic(t, y, ascending=False)
+
+    def _elastic(self, t, y, ascending):
+        """The line is split at every turn of the wheel, so z_us is monotone in each piece and
+        each boundary event starts strictly on one side of zero and can cross only once."""
         rest = self._elastic_rest_margin()
         if rest(t, y) > 0:
             return self.finish("rest", t)
-        z_a, release = self.elastic_line.depth, self.elastic_line.release
-        solution, fired = self._integrate(
-            ELASTIC, self._rhs_free(self.elastic_line), t, y,
-            [_event(lambda t, y: y[1] - z_a, +1), _event(lambda t, y: y[1] - release, -1),
-             _event(rest, +1), _event(lambda t, y: y[3], -1, terminal=False)],
-        )
-        fall = self.falls[-1]
-        for t_low, y_low in zip(solution.t_events[3], solution.y_events[3], strict=True):
-            if y_low[1] > fall["sinkage_max"]:
-                fall.update(sinkage_max=y_low[1], sinkage_max_time=t_low,
-                            force_max=float(self.elastic_line(y_low[1])))
+        line = self.elastic_line
+        if ascending:
+            events = [_event(lambda t, y: y[1] - line.release, -1, start=t),
+                      _event(lambda t, y: y[3], +1, start=t)]
+        else:
+            events = [_event(lambda t, y: y[1] - line.depth, +1, start=t),
+                      _event(lambda t, y: y[3], -1, start=t)]
+        solution, fired = self._integrate(ELASTIC, self._rhs_free(line), t, y,
+                                          [*events, _event(rest, +1)])
         t, y = solution.t[-1], solution.y[:, -1].copy()
         if fired is None:
             return None
-        return (self.sinkage, self.liftoff, lambda t, y: self.finish("rest", t))[fired], t, y
+        if fired == 2:
+            return self.finish("rest", t)
+        if fired == 1:
+            boundary = line.release if ascending else line.depth
+            crossing = self._crossed_before_turn(solution, boundary, not ascending)
+            if crossing is not None:
+                (t, y), fired = crossing, 0
+        if ascending:
+            return (self.liftoff, self.elastic_down)[fired], t, y
+        if fired == 0:
+            return self.sinkage, t, y
+        fall = self.falls[-1]  # the deepest point of a swing on the line
+        if y[1] > fall["sinkage_max"]:
+            fall.update(sinkage_max=y[1], sinkage_max_time=t, force_max=float(line(y[1])))
+        return self.elastic, t, y
 
     def liftoff(self, t, y):
         """The wheel leaves the soil: the fall's contact ends and the soil of the next fall is
@@ -305,25 +358,33 @@ class _ReferenceRun:
         return self.flight(t, y, touch_depth)
 
     def flight(self, t, y, touch_depth):
-        """Both masses fly (F = 0). Ascent to the wheel's apex first, then descent to the touch:
-        the touch event then starts strictly below zero, so a hop shorter than one step is
-        found at its landing and not mistaken for the lift-off instant."""
+        """Both masses fly (F = 0), in pieces between turns of the wheel, so that z_us is
+        monotone in each: up to its highest point, then down to the touch or to a lowest point
+        above the soil, and so on. The touch event then starts strictly below zero, and a touch
+        passed and left inside one step is found at the turn that follows it."""
         free = self._rhs_free(lambda z: 0.0)
-        ascent, fired = self._integrate(PULL_OUT, free, t, y, [_event(lambda t, y: y[3], +1)])
-        t, y_apex = ascent.t[-1], ascent.y[:, -1].copy()
-        if fired is None:
-            return None
-        descent, fired = self._integrate(
-            PULL_OUT, free, t, y_apex,
-            [_event(lambda t, y: y[1] - touch_depth, +1), _event(lambda t, y: y[3], +1, False)],
-        )
-        apexes = [(t, y_apex), *zip(descent.t_events[1], descent.y_events[1], strict=True)]
-        apex_time, apex_state = min(apexes, key=lambda apex: apex[1][1])
-        self.falls[-1].update(flight_apex=y[1] - apex_state[1], flight_apex_time=apex_time)
-        t, y = descent.t[-1], descent.y[:, -1].copy()
-        if fired is None:
-            return None
-        return self.touch, t, y
+        fall, liftoff_depth = self.falls[-1], y[1]
+        while True:
+            ascent, fired = self._integrate(PULL_OUT, free, t, y,
+                                            [_event(lambda t, y: y[3], +1, start=t)])
+            t, y = ascent.t[-1], ascent.y[:, -1].copy()
+            if fired is None:
+                return None
+            if np.isnan(fall["flight_apex"]) or liftoff_depth - y[1] > fall["flight_apex"]:
+                fall.update(flight_apex=liftoff_depth - y[1], flight_apex_time=t)
+            descent, fired = self._integrate(
+                PULL_OUT, free, t, y,
+                [_event(lambda t, y: y[1] - touch_depth, +1, start=t),
+                 _event(lambda t, y: y[3], -1, start=t)])
+            t, y = descent.t[-1], descent.y[:, -1].copy()
+            if fired is None:
+                return None
+            if fired == 1:
+                crossing = self._crossed_before_turn(descent, touch_depth, True)
+                if crossing is None:
+                    continue
+                t, y = crossing
+            return self.touch, t, y
 
     def touch(self, t, y):
         """The wheel touches the soil: a new fall starts."""
@@ -335,7 +396,7 @@ class _ReferenceRun:
         if self.memory == "reset":
             return self.sinkage, t, y
         if self.memory == "wong":
-            return self.elastic, t, y
+            return self.elastic_down, t, y
         # plastic: the wheel lands on the rigid bottom of its rut, an inelastic impact.
         loss = 0.5 * self.m_us * y[3] ** 2
         self.impact_loss += loss
@@ -343,7 +404,7 @@ class _ReferenceRun:
         y = y.copy()
         y[3] = 0.0
         load = self.load(y)
-        if load < 0:
+        if load < -self.load_tolerance:
             self.falls[-1].update(dwell_start=t, dwell_end=t)
             return self.liftoff, t, y
         if load > float(self.virgin_force(y[1])):
@@ -355,7 +416,7 @@ class _ReferenceRun:
         self.falls.append(dict(
             fall=len(self.falls) + 1, touch_time=t, wheel_speed_touch=y[3],
             body_speed_touch=y[2], sinkage_touch=y[1] - self.surface,
-            sinkage_max=y[1] - self.surface, sinkage_max_time=t, force_max=0.0,
+            sinkage_max=y[1] - self.surface, sinkage_max_time=t, force_max=np.nan,
             work_soil_start=y[4], impact_loss=0.0, dwell_start=np.nan, dwell_end=np.nan,
             liftoff_time=np.nan, flight_apex=np.nan, flight_apex_time=np.nan, rut_depth=np.nan,
             k_z=soil.contact.k_z, unit_weight=soil.unit_weight, cohesion=soil.cohesion,
@@ -374,14 +435,42 @@ class _ReferenceRun:
         while step is not None:
             stage, t, y = step
             step = stage(t, y)
-        return build_result(self.scenario, self.segments, self.falls, self.impact_loss,
-                            self.reason, self.warnings, STAGES)
+        return build_result(self.scenario, self._series(), self.falls, self.reason,
+                            self.warnings)
+
+    def _series(self) -> pd.DataFrame:
+        """The samples of every stage, with the sinkage counted from the stage's surface (0 while
+        airborne) and the soil force of the stage (the reaction holding the wheel in dwell)."""
+        pieces = []
+        for stage, t, y, force, fall, impact, surface in self.segments:
+            z_us = y[1]
+            soil_force = np.broadcast_to(np.asarray(force(z_us, y), dtype=float), t.shape)
+            sinkage = (np.zeros_like(z_us) if stage == PULL_OUT
+                       else np.maximum(z_us - surface, 0.0))
+            pieces.append(pd.DataFrame({
+                "time [s]": t, "z_s [m]": y[0], "z_us [m]": z_us, "v_s [m/s]": y[2],
+                "v_us [m/s]": y[3], "soil_force [N]": soil_force, "sinkage [m]": sinkage,
+                "stage": STAGES[stage], "fall": fall, "soil_work [J]": y[4],
+                "damper_work [J]": y[5], "impact": impact,
+            }))
+        return pd.concat(pieces, ignore_index=True)
 
 
-def simulate(scenario: Scenario) -> SimulationResult:
-    """Simulate repeated falls of the scenario's quarter rover on its soil (reference engine).
+ENGINES = ("reference", "fast")
+
+
+def simulate(scenario: Scenario, engine: str = "reference") -> SimulationResult:
+    """Simulate repeated falls of the scenario's quarter rover on its soil.
 
     Ends at ``scenario.run.t_end``, after ``max_falls`` falls, or when the rover has come to
-    rest (MODEL.md); ``result.termination`` says which.
+    rest (MODEL.md); ``result.termination`` says which. `engine` is ``"reference"`` (this
+    module: scipy, readable) or ``"fast"`` (:mod:`softfall.fast`: compiled, closed-form flight
+    and dwell); both return the same result object.
     """
+    if engine == "fast":
+        from .fast import simulate_fast
+
+        return simulate_fast(scenario)
+    if engine != "reference":
+        raise SoftfallInputError(f"engine = {engine!r}: must be one of {', '.join(ENGINES)}")
     return _ReferenceRun(scenario).run()

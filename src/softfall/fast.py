@@ -1,0 +1,833 @@
+"""The fast engine: the same model as :mod:`.simulate`, compiled with numba.
+
+What differs from the reference engine is only how the equations are solved:
+
+* flight and dwell are linear, so they are solved in closed form (the centre of mass falls
+  freely while the suspension's relative motion is a damped oscillator; in dwell the sprung mass
+  alone is one), and the damper's work is the oscillator's loss of energy, exactly;
+* sinkage and Wong's elastic stage are integrated by the Dormand-Prince 5(4) pair with error
+  control (Dormand & Prince, J. Comput. Appl. Math. 6, 1980) and its 4th-order dense output
+  (Hairer, Norsett & Wanner, *Solving ODEs I*, II.6);
+* every stage boundary is a root of its event function, found by the Illinois method on the
+  closed form or the dense output; steps (and, in closed-form stages, the intervals that are
+  searched for sign changes) are bounded by a twentieth of the shortest natural period, as in the
+  reference engine, so that a short hop is not stepped over.
+
+One case is one call of :func:`simulate_case` on a row of parameters (:data:`PARAMETERS`);
+:func:`simulate_batch` runs many rows in parallel over all cores.
+"""
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+#: Row layout of a case's parameters (SI; options as codes).
+PARAMETERS = (
+    "sprung_mass", "unsprung_mass", "suspension_stiffness", "suspension_damping", "gravity",
+    "radius", "width", "drop_height", "n", "k_c", "k_phi", "cohesion", "density",
+    "diameter_exponent", "multipass_k1", "multipass_k2", "multipass_k3", "wong_k0", "wong_kuA",
+    "slip", "t_end", "rtol", "max_falls", "force_law", "memory", "soil_change",
+    "reece_gravity_scaling", "wide_contact_error",
+)
+P = {name: index for index, name in enumerate(PARAMETERS)}
+LAWS = ("triangular", "triangular-exact", "bekker-arc")
+MEMORIES = ("reset", "plastic", "wong")
+SOIL_CHANGES = ("none", "density-law", "reece")
+
+#: Per-fall record layout, the keys the reference engine records.
+FALL_FIELDS = (
+    "fall", "touch_time", "wheel_speed_touch", "body_speed_touch", "sinkage_touch",
+    "sinkage_max", "sinkage_max_time", "force_max", "work_soil_start", "impact_loss",
+    "dwell_start", "dwell_end", "liftoff_time", "flight_apex", "flight_apex_time", "rut_depth",
+    "k_z", "unit_weight", "cohesion", "density", "k_c", "k_phi",
+)
+F = {name: index for index, name in enumerate(FALL_FIELDS)}
+
+#: Columns of the recorded samples.
+SAMPLE_FIELDS = ("time", "z_s", "z_us", "v_s", "v_us", "soil_force", "sinkage", "stage",
+                 "fall", "soil_work", "damper_work", "impact")
+
+TERMINATIONS = ("t_end", "max_falls", "rest")
+ERRORS = ("", "sinkage beyond the wheel radius", "contact half-angle past 45 degrees")
+#: Warning flags (bits).
+WIDE_CONTACT, EXTRAPOLATED, LINE_RAISED = 1, 2, 4
+
+SINKAGE, DWELL, PULL_OUT, ELASTIC = 1, 2, 3, 4
+TRIANGLE_FACTOR = 1.4286
+STANDARD_GRAVITY = 9.80665
+DENSITY_LOW, DENSITY_HIGH = 1500.0, 1800.0
+STEP_FRACTION = 1.0 / 20.0
+LOAD_TOLERANCE = 1e-9  # as the reference engine's
+#: The 5(4) pair runs at this fraction of the requested rtol: DOP853 in the reference engine is
+#: far more accurate than its rtol, and the fast engine must be no less accurate than it.
+TOLERANCE_FACTOR = 1e-2
+
+# Dormand-Prince 5(4): nodes, stages, 5th-order weights (= last stage, FSAL), error weights
+# (5th minus 4th order) and the dense-output weights of Hairer's DOPRI5.
+_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
+_A = np.array([
+    [0, 0, 0, 0, 0, 0],
+    [1 / 5, 0, 0, 0, 0, 0],
+    [3 / 40, 9 / 40, 0, 0, 0, 0],
+    [44 / 45, -56 / 15, 32 / 9, 0, 0, 0],
+    [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0, 0],
+    [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656, 0],
+    [35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84],
+])
+_E = np.array([71 / 57600, 0.0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40])
+_D = np.array([-12715105075 / 11282082432, 0.0, 87487479700 / 32700410799,
+               -10690763975 / 1880347072, 701980252875 / 199316789632,
+               -1453857185 / 822651844, 69997945 / 29380423])
+
+
+# --- soil and force (the same equations as pressure_sinkage, soil_change, wheel_force) -------
+
+
+@njit(cache=True)
+def _soil_of_fall(p, fall):
+    """(density, unit weight, cohesion, k_c, k_phi, K, k_z, extrapolated) of a fall: Eqs.
+    (9-14, 30-31) and (22-23), as :func:`softfall.soil_change.soil_of_fall`."""
+    change = int(p[25])
+    previous = fall - 1.0
+    factor = 1.0
+    if change != 0:
+        slip_term = (1.0 - math.exp(-p[19] / p[14])) * p[15] if previous > 0 else 0.0
+        factor = 1.0 + slip_term + p[16] * previous
+    n, width, radius, gravity = p[8], p[6], p[5], p[4]
+    density = p[12] * factor
+    cohesion = p[11] * factor
+    extrapolated = False
+    if change == 1:  # density law, Eqs. (13-14) in g/cm^3 and kgf/cm^..., converted by (31)
+        rho = density / 1000.0
+        k_c = (((54.1103 * rho - 297.7516) * rho + 533.0698) * rho - 312.9684) \
+            * STANDARD_GRAVITY * 10.0 ** (2.0 * (1.0 + n))
+        k_phi = (((6.7547 * rho - 20.5060) * rho + 16.4391) * rho - 1.0548) \
+            * STANDARD_GRAVITY * 10.0 ** (2.0 * (2.0 + n))
+        extrapolated = not (DENSITY_LOW <= density <= DENSITY_HIGH)
+    else:
+        k_c, k_phi = p[9] * factor, p[10] * factor
+    if p[26] != 0:
+        k_phi *= gravity / STANDARD_GRAVITY
+    diameter = (2.0 * radius) ** p[13]
+    pressure_coefficient = (k_c / width + k_phi) * diameter
+    k_z = TRIANGLE_FACTOR * math.sqrt(radius) * diameter * (k_c + width * k_phi)
+    return (density, density * gravity, cohesion, k_c, k_phi, pressure_coefficient, k_z,
+            extrapolated)
+
+
+@njit(cache=True)
+def _force(law, s, radius, width, n, pressure_coefficient, k_z, nodes, weights):
+    """Soil force [N] at sinkage s [m] by law 0 (Eq. 24), 1 (Eq. 17) or 2 (the arc)."""
+    if s <= 0.0:
+        return 0.0
+    if law == 0:
+        return k_z * s ** (n + 0.5)
+    theta_1 = math.acos(1.0 - min(s, radius) / radius)  # past r the run stops at the event
+    if law == 1:
+        return 2.0 * width * pressure_coefficient * s ** n * s / theta_1
+    total = 0.0
+    for i in range(nodes.size):
+        x = nodes[i]
+        u = 0.5 * (1.0 + x)
+        half_gap = theta_1 * (1.0 - x) / 4.0
+        smooth = 2.0 * math.sin(theta_1 * (1.0 + u) / 2.0) * (theta_1 / 4.0) * (
+            math.sin(half_gap) / half_gap)
+        total += weights[i] * (radius * smooth) ** n * math.cos(theta_1 * u)
+    return width * radius * pressure_coefficient * theta_1 * total
+
+
+# --- closed forms ----------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def _oscillator(t, x0, w0, alpha, omega_squared):
+    """Damped oscillator x'' + 2 alpha x' + omega^2 x = 0 from (x0, w0): (x, x') at t.
+
+    ``x = e^(-alpha t) [x0 C + (w0 + alpha x0) S]``, ``x' = e^(-alpha t) [w0 C - (alpha w0 +
+    omega^2 x0) S]`` with C, S the cos/sin (or cosh/sinh) pair of ``beta^2 = |omega^2 -
+    alpha^2|``, ``S = sin(beta t)/beta``; exact through critical damping.
+    """
+    difference = omega_squared - alpha * alpha
+    beta = math.sqrt(abs(difference))
+    phase = beta * t
+    if phase < 1e-4:
+        series = phase * phase
+        sign = 1.0 if difference > 0 else -1.0
+        c = 1.0 - sign * series / 2.0
+        s = t * (1.0 - sign * series / 6.0)
+    elif difference > 0:
+        c, s = math.cos(phase), math.sin(phase) / beta
+    else:
+        c, s = math.cosh(phase), math.sinh(phase) / beta
+    decay = math.exp(-alpha * t)
+    return (decay * (x0 * c + (w0 + alpha * x0) * s),
+            decay * (w0 * c - (alpha * w0 + omega_squared * x0) * s))
+
+
+@njit(cache=True)
+def _flight_state(t, y0, p, out):
+    """Both masses airborne: the centre of mass falls freely, the relative motion of the
+    suspension is a damped oscillator (Eqs. 25-26 with F = 0); damper work from its energy."""
+    m_s, m_us, k_s, c_s, g = p[0], p[1], p[2], p[3], p[4]
+    total = m_s + m_us
+    reduced = m_s * m_us / total
+    z_com = (m_s * y0[0] + m_us * y0[1]) / total
+    v_com = (m_s * y0[2] + m_us * y0[3]) / total
+    x0, w0 = y0[0] - y0[1], y0[2] - y0[3]
+    x, w = _oscillator(t, x0, w0, c_s / (2.0 * reduced), k_s / reduced)
+    z = z_com + v_com * t + 0.5 * g * t * t
+    v = v_com + g * t
+    out[0], out[1] = z + m_us / total * x, z - m_s / total * x
+    out[2], out[3] = v + m_us / total * w, v - m_s / total * w
+    out[4] = y0[4]
+    out[5] = y0[5] + 0.5 * (reduced * (w0 * w0 - w * w) + k_s * (x0 * x0 - x * x))
+
+
+@njit(cache=True)
+def _dwell_state(t, y0, p, out):
+    """Wheel held at rest: the sprung mass oscillates about its equilibrium on the spring."""
+    m_s, k_s, c_s, g = p[0], p[2], p[3], p[4]
+    x_eq = m_s * g / k_s
+    y_rel0 = y0[0] - y0[1] - x_eq
+    y_rel, w = _oscillator(t, y_rel0, y0[2], c_s / (2.0 * m_s), k_s / m_s)
+    out[0], out[1], out[2], out[3], out[4] = y0[1] + x_eq + y_rel, y0[1], w, 0.0, y0[4]
+    out[5] = y0[5] + 0.5 * (m_s * (y0[2] * y0[2] - w * w) + k_s * (y_rel0 * y_rel0
+                                                                    - y_rel * y_rel))
+
+
+# --- the run ---------------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def _load(y, p):
+    """Load the wheel puts on the soil, L = m_us g + k_s (z_s - z_us) + c_s (v_s - v_us)."""
+    return p[1] * p[4] + p[2] * (y[0] - y[1]) + p[3] * (y[2] - y[3])
+
+
+@njit(cache=True)
+def _rhs(y, p, mode, surface, k_z, pressure_coefficient, line, nodes, weights, out):
+    suspension = p[2] * (y[0] - y[1]) + p[3] * (y[2] - y[3])
+    if mode == SINKAGE:
+        force = _force(int(p[23]), y[1] - surface, p[5], p[6], p[8], pressure_coefficient, k_z,
+                       nodes, weights)
+    else:
+        force = max(0.0, line[1] - line[2] * (line[0] - y[1]))
+    out[0], out[1] = y[2], y[3]
+    out[2] = p[4] - suspension / p[0]
+    out[3] = p[4] + (suspension - force) / p[1]
+    out[4] = force * y[3]
+    out[5] = p[3] * (y[2] - y[3]) ** 2
+    return force
+
+
+@njit(cache=True)
+def _dense(theta, h, y0, rcont, out):
+    """Hairer's DOPRI5 dense output at ``t0 + theta h``."""
+    one_minus = 1.0 - theta
+    for i in range(6):
+        out[i] = y0[i] + theta * (rcont[0, i] + one_minus * (rcont[1, i] + theta * (
+            rcont[2, i] + one_minus * rcont[3, i])))
+
+
+@njit(cache=True)
+def _event_value(kind, y, p, level, x_eq, rest):
+    """Event functions of the stages, as signed distances to the boundary."""
+    if kind == 0:  # wheel velocity (max sinkage, apex)
+        return y[3]
+    if kind == 1:  # wheel depth relative to `level`
+        return y[1] - level
+    if kind == 2:  # load on the soil minus `level` (0: pull-out; F_max: sinks again)
+        return _load(y, p) - level
+    if kind == 3:  # dwell rest margin, Cauchy-Schwarz bound on the sprung mass's oscillation
+        energy = 0.5 * p[0] * y[2] ** 2 + 0.5 * p[2] * (y[0] - y[1] - x_eq) ** 2
+        bound = math.sqrt(2.0 * energy * (p[2] + p[3] ** 2 / p[0]))
+        weight = (p[0] + p[1]) * p[4]
+        return min(weight - bound, level - weight - bound)
+    # kind 4: rest margin on Wong's elastic line; rest = (slope, z_eq, threshold)
+    energy = (0.5 * p[0] * y[2] ** 2 + 0.5 * p[1] * y[3] ** 2
+              + 0.5 * p[2] * (y[0] - y[1] - x_eq) ** 2 + 0.5 * rest[0] * (y[1] - rest[1]) ** 2)
+    return rest[2] - energy
+
+
+@njit(cache=True)
+def _state_at(mode, x, y0, h, rcont, p, out):
+    """State at `x`: dense output at theta = x of a step h (mode 0), or x seconds into a dwell
+    (mode 1) or a flight (mode 2) from y0."""
+    if mode == 0:
+        _dense(x, h, y0, rcont, out)
+    elif mode == 1:
+        _dwell_state(x, y0, p, out)
+    else:
+        _flight_state(x, y0, p, out)
+
+
+@njit(cache=True)
+def _root(mode, lo, hi, g_lo, g_hi, y0, h, rcont, p, kind, level, x_eq, rest, probe,
+          tolerance):
+    """Illinois method for the event (kind, level) between lo and hi, where it changes sign.
+
+    Returns the end of the final bracket past the boundary (the event is then over), or the
+    exact zero if one is hit.
+    """
+    side = 0
+    for _ in range(200):
+        mid = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
+        _state_at(mode, mid, y0, h, rcont, p, probe)
+        g_mid = _event_value(kind, probe, p, level, x_eq, rest)
+        if g_mid == 0.0:
+            return mid
+        if (g_mid > 0) == (g_hi > 0):
+            hi, g_hi = mid, g_mid
+            if side == 1:
+                g_lo *= 0.5
+            side = 1
+        else:
+            lo, g_lo = mid, g_mid
+            if side == -1:
+                g_hi *= 0.5
+            side = -1
+        if hi - lo < tolerance:
+            break
+    return hi
+
+
+@njit(cache=True)
+def _sample(t, y, force, sinkage, stage, fall, impact, p, e0, audit, samples, n_samples):
+    """Audit the energy at one sample (MODEL.md) and record it if there is room.
+
+    `audit` holds the largest deviation from the energy at first contact and the largest term.
+    Returns the number of samples recorded.
+    """
+    m_s, m_us, k_s, g = p[0], p[1], p[2], p[4]
+    kinetic = 0.5 * m_s * y[2] ** 2 + 0.5 * m_us * y[3] ** 2
+    spring = 0.5 * k_s * (y[0] - y[1]) ** 2
+    gravity = -g * (m_s * y[0] + m_us * y[1])
+    audit[1] = max(audit[1], kinetic, spring, abs(gravity), abs(y[4]), abs(y[5]), impact)
+    audit[0] = max(audit[0], abs(kinetic + spring + gravity + y[4] + y[5] + impact - e0))
+    if n_samples < samples.shape[0]:
+        row = samples[n_samples]
+        row[0], row[1], row[2], row[3], row[4], row[5] = t, y[0], y[1], y[2], y[3], force
+        row[6], row[7], row[8], row[9], row[10], row[11] = (sinkage, stage, fall, y[4], y[5],
+                                                            impact)
+        return n_samples + 1
+    return n_samples
+
+
+@njit(cache=True)
+def _soil_record(row, soil):
+    row[16], row[17], row[18], row[19], row[20], row[21] = (soil[6], soil[1], soil[2], soil[0],
+                                                            soil[3], soil[4])
+
+
+@njit(cache=True)
+def simulate_case(p, nodes, weights, falls, samples):
+    """Run one case; fills `falls` (max_falls x len(FALL_FIELDS)) and, if it has rows,
+    `samples` (rows x len(SAMPLE_FIELDS)).
+
+    Returns ``(falls recorded, termination code, error code, warning flags, energy residual,
+    samples recorded, samples needed)``.
+    """
+    m_s, m_us, k_s, g, radius = p[0], p[1], p[2], p[4], p[5]
+    law, memory, max_falls, t_end = int(p[23]), int(p[24]), int(p[22]), p[20]
+    rtol = p[21] * TOLERANCE_FACTOR
+    weight = (m_s + m_us) * g
+    x_eq = m_s * g / k_s
+    v0 = math.sqrt(2.0 * g * p[7])
+    length = max(radius, p[7], 1e-3)
+    speed = max(v0, math.sqrt(g * length))
+    energy_scale = (m_s + m_us) * speed * speed
+    atol = np.array([length, length, speed, speed, energy_scale, energy_scale]) * rtol * 1e-2
+    e0 = 0.5 * (m_s + m_us) * v0 * v0
+
+    soil = _soil_of_fall(p, 1)
+    flags = EXTRAPOLATED if soil[7] else 0
+    omega_squared = k_s * (1.0 / m_s + 1.0 / m_us)
+    n = p[8]
+    s_static = min((weight / soil[6]) ** (1.0 / (n + 0.5)), radius)
+    tangent = (n + 0.5) * soil[6] * s_static ** (n - 0.5)
+    omega_squared = max(omega_squared, tangent / m_us)
+    max_step = STEP_FRACTION * 2.0 * math.pi / math.sqrt(omega_squared)
+
+    y = np.array([0.0, 0.0, v0, v0, 0.0, 0.0])
+    trial = np.empty(6)
+    t = 0.0
+    count = 0
+    surface = 0.0
+    deepest = 0.0
+    line = np.zeros(3)  # Wong's unloading line: depth z_A, force F_A, slope
+    impact = 0.0
+    termination, error = 0, 0
+    n_samples, needed = 0, 0
+    audit = np.array([0.0, 1e-300])
+    stage = SINKAGE
+    rest = np.zeros(3)
+    ascending = True
+    stages = np.empty((7, 6))
+    rcont = np.empty((4, 6))
+    f_new = np.empty(6)
+    y_new = np.empty(6)
+    probe = np.empty(6)
+
+    # open fall 1
+    falls[0, :] = np.nan
+    falls[0, 0], falls[0, 1], falls[0, 2], falls[0, 3] = 1.0, 0.0, v0, v0
+    falls[0, 4], falls[0, 5], falls[0, 6], falls[0, 8], falls[0, 9] = 0.0, 0.0, 0.0, 0.0, 0.0
+    _soil_record(falls[0], soil)
+    count = 1
+
+    while True:
+        # ---------------------------------------------------------------- sample helper inline
+        if stage == SINKAGE or stage == ELASTIC:
+            # Dormand-Prince with error control; events located on the dense output.
+            if stage == ELASTIC:
+                z_a, release = line[0], line[0] - line[1] / line[2]
+                z_eq = release + weight / line[2]
+                if release < z_eq < z_a:
+                    rest[0], rest[1] = line[2], z_eq
+                    rest[2] = 0.5 * line[2] * min(z_a - z_eq, z_eq - release) ** 2
+                else:
+                    rest[0], rest[1], rest[2] = line[2], z_eq, -1e300
+                if _event_value(4, y, p, 0.0, x_eq, rest) > 0:
+                    termination = 2
+                    break
+            h = max_step * 1e-2
+            force = _rhs(y, p, stage, surface, soil[6], soil[5], line, nodes, weights,
+                         stages[0])
+            fired = -1
+            first_step = True
+            while True:
+                if t >= t_end:
+                    break
+                h = min(h, max_step, t_end - t)
+                for s in range(1, 7):
+                    for i in range(6):
+                        acc = 0.0
+                        for j in range(s):
+                            acc += _A[s, j] * stages[j, i]
+                        trial[i] = y[i] + h * acc
+                    _rhs(trial, p, stage, surface, soil[6], soil[5], line, nodes, weights,
+                         stages[s])
+                for i in range(6):
+                    y_new[i] = trial[i]
+                err = 0.0
+                for i in range(6):
+                    acc = 0.0
+                    for s in range(7):
+                        acc += _E[s] * stages[s, i]
+                    sc = atol[i] + rtol * max(abs(y[i]), abs(y_new[i]))
+                    err += (h * acc / sc) ** 2
+                err = math.sqrt(err / 6.0)
+                if not err <= 1.0:
+                    h *= max(0.2, 0.9 * err ** -0.2) if err == err else 0.2
+                    continue
+                # accepted: dense output coefficients
+                for i in range(6):
+                    difference = y_new[i] - y[i]
+                    bspl = h * stages[0, i] - difference
+                    rcont[0, i] = difference
+                    rcont[1, i] = bspl
+                    rcont[2, i] = difference - h * stages[6, i] - bspl
+                    acc = 0.0
+                    for s in range(7):
+                        acc += _D[s] * stages[s, i]
+                    rcont[3, i] = h * acc
+                # events of the step: (kind, level, direction); earliest root wins
+                best = 2.0
+                for candidate in range(3):
+                    if stage == SINKAGE:
+                        if candidate == 0:
+                            kind, level, direction = 0, 0.0, -1
+                        elif candidate == 1:
+                            kind, level, direction = 1, surface + radius, 1
+                        else:
+                            continue
+                    elif candidate == 2:
+                        kind, level, direction = 4, 0.0, 1
+                    elif ascending:  # release from the line, or the wheel's highest point
+                        kind, level, direction = 1, line[0] - line[1] / line[2], -1
+                        if candidate == 1:
+                            kind, level, direction = 0, 0.0, 1
+                    else:  # back onto the virgin curve, or the wheel's deepest point
+                        kind, level, direction = 1, line[0], 1
+                        if candidate == 1:
+                            kind, level, direction = 0, 0.0, -1
+                    g0 = _event_value(kind, y, p, level, x_eq, rest)
+                    g1 = _event_value(kind, y_new, p, level, x_eq, rest)
+                    if g0 == 0.0 and first_step:
+                        g0 = -direction * 1e-300  # a piece starts on its boundary, not past it
+                    crossed = (g0 < 0.0 <= g1) if direction > 0 else (g0 > 0.0 >= g1)
+                    if not crossed:
+                        continue
+                    root = _root(0, 0.0, 1.0, g0, g1, y, h, rcont, p, kind, level, x_eq, rest,
+                                 probe, 1e-15)
+                    if root < best:
+                        best, fired = root, candidate
+                if stage == ELASTIC and fired == 1:
+                    # a turn beyond the line's end: the end was passed and left in this step
+                    boundary = line[0] - line[1] / line[2] if ascending else line[0]
+                    _dense(best, h, y, rcont, probe)
+                    if (probe[1] > boundary) != ascending and probe[1] != boundary:
+                        best = _root(0, 0.0, best, y[1] - boundary, probe[1] - boundary, y, h,
+                                     rcont, p, 1, boundary, x_eq, rest, probe, 1e-15)
+                        fired = 0
+                if best <= 1.0:
+                    _dense(best, h, y, rcont, y_new)
+                    t_new = t + best * h
+                else:
+                    t_new = t + h
+                    fired = -1
+                force = _rhs(y_new, p, stage, surface, soil[6], soil[5], line, nodes, weights,
+                             f_new)
+                t = t_new
+                for i in range(6):
+                    y[i] = y_new[i]
+                    stages[0, i] = f_new[i]
+                n_samples = _sample(t, y, force, max(y[1] - surface, 0.0), stage, count, impact,
+                                    p, e0, audit, samples, n_samples)
+                needed += 1
+                if fired >= 0:
+                    break
+                first_step = False
+                h *= min(5.0, max(0.2, 0.9 * max(err, 1e-10) ** -0.2))
+            if fired < 0:
+                break  # t_end
+            if stage == SINKAGE:
+                if fired == 1:
+                    error = 1
+                    break
+                y[3] = 0.0
+                depth = y[1] - surface
+                if depth >= falls[count - 1, 5] or math.isnan(falls[count - 1, 7]):
+                    falls[count - 1, 5], falls[count - 1, 6] = depth, t
+                    falls[count - 1, 7] = _force(law, depth, radius, p[6], n, soil[5], soil[6],
+                                                 nodes, weights)
+                if law != 2 and depth > radius * (1.0 - math.cos(math.pi / 4)):
+                    if p[27] != 0:
+                        error = 2
+                        break
+                    flags |= WIDE_CONTACT
+                deepest = max(deepest, y[1])
+                if memory == 2:
+                    # Wong's unloading line from z_A, slope raised where it would cross the curve
+                    z_a = y[1]
+                    f_a = _force(law, z_a, radius, p[6], n, soil[5], soil[6], nodes, weights)
+                    p_a = soil[5] * z_a ** n
+                    wong_slope = f_a * (p[17] + p[18] * z_a) / p_a
+                    step = 1e-6 * z_a
+                    tangent_a = (3.0 * f_a - 4.0 * _force(law, z_a - step, radius, p[6], n,
+                                                          soil[5], soil[6], nodes, weights)
+                                 + _force(law, z_a - 2 * step, radius, p[6], n, soil[5],
+                                          soil[6], nodes, weights)) / (2.0 * step)
+                    floor = max(f_a / z_a, tangent_a)
+                    if wong_slope < floor:
+                        flags |= LINE_RAISED
+                    line[0], line[1], line[2] = z_a, f_a, max(wong_slope, floor)
+                    stage = ELASTIC
+                    ascending = True
+                    continue
+                if _load(y, p) < -LOAD_TOLERANCE * weight:
+                    falls[count - 1, 10] = t
+                    falls[count - 1, 11] = t
+                    stage = PULL_OUT
+                else:
+                    stage = DWELL
+                    continue
+            else:  # ELASTIC: each piece runs between turns of the wheel, z_us monotone in it
+                if fired == 2:
+                    termination = 2
+                    break
+                if fired == 1:
+                    if not ascending and y[1] > falls[count - 1, 5]:
+                        falls[count - 1, 5], falls[count - 1, 6] = y[1], t
+                        falls[count - 1, 7] = max(0.0, line[1] - line[2] * (line[0] - y[1]))
+                    ascending = not ascending
+                    continue
+                if not ascending:
+                    stage = SINKAGE
+                    continue
+                stage = PULL_OUT
+        if stage == DWELL:
+            if math.isnan(falls[count - 1, 10]):
+                falls[count - 1, 10] = t
+            force_max = _force(law, y[1] - surface, radius, p[6], n, soil[5], soil[6], nodes,
+                               weights)
+            if _event_value(3, y, p, force_max, x_eq, rest) > 0:
+                falls[count - 1, 11] = t
+                termination = 2
+                break
+            fired = -1
+            t0 = t
+            y_start = y.copy()
+            ta = 0.0
+            ga = np.array([_event_value(2, y, p, -LOAD_TOLERANCE * weight, x_eq, rest),
+                           _event_value(2, y, p, force_max, x_eq, rest),
+                           _event_value(3, y, p, force_max, x_eq, rest)])
+            gb = np.empty(3)
+            while fired < 0 and t0 + ta < t_end:
+                tb = min(ta + max_step, t_end - t0)
+                _dwell_state(tb, y_start, p, probe)
+                gb[0] = _event_value(2, probe, p, -LOAD_TOLERANCE * weight, x_eq, rest)
+                gb[1] = _event_value(2, probe, p, force_max, x_eq, rest)
+                gb[2] = _event_value(3, probe, p, force_max, x_eq, rest)
+                best = 1e300
+                for candidate in range(3):
+                    direction = -1 if candidate == 0 else 1
+                    crossed = ((ga[candidate] > 0.0 >= gb[candidate]) if direction < 0
+                               else (ga[candidate] < 0.0 <= gb[candidate]))
+                    if not crossed:
+                        continue
+                    level = -LOAD_TOLERANCE * weight if candidate == 0 else force_max
+                    kind = 3 if candidate == 2 else 2
+                    hi = _root(1, ta, tb, ga[candidate], gb[candidate], y_start, 0.0, rcont, p,
+                               kind, level, x_eq, rest, trial, 1e-15 * max(1.0, t0))
+                    if hi < best:
+                        best, fired = hi, candidate
+                t_stop = best if fired >= 0 else tb
+                _dwell_state(t_stop, y_start, p, y)
+                t = t0 + t_stop
+                n_samples = _sample(t, y, _load(y, p), max(y[1] - surface, 0.0), stage, count,
+                                    impact, p, e0, audit, samples, n_samples)
+                needed += 1
+                ta = t_stop
+                for i in range(3):
+                    ga[i] = gb[i]
+            falls[count - 1, 11] = t
+            if fired < 0:
+                break  # t_end
+            if fired == 1:
+                stage = SINKAGE
+                continue
+            if fired == 2:
+                termination = 2
+                break
+            stage = PULL_OUT
+        if stage == PULL_OUT:
+            # lift-off: the fall's contact ends, the soil of the next fall is set
+            falls[count - 1, 12] = t
+            falls[count - 1, 15] = y[1]
+            soil = _soil_of_fall(p, count + 1)
+            if soil[7]:
+                flags |= EXTRAPOLATED
+            if memory == 0:
+                touch_depth = y[1]
+            elif memory == 1:
+                touch_depth = deepest
+            else:
+                touch_depth = line[0] - line[1] / line[2]
+            # in pieces between turns of the wheel (z_us monotone in each): up to its highest
+            # point, then down to the touch or a lowest point above the soil, and so on
+            landed, rising = False, True
+            while not landed:
+                t0, y_start, ta, fired = t, y.copy(), 0.0, -1
+                while fired < 0 and t0 + ta < t_end:
+                    tb = min(ta + max_step, t_end - t0)
+                    _flight_state(tb, y_start, p, probe)
+                    best = 1e300
+                    for candidate in range(2):
+                        if rising:
+                            if candidate == 1:
+                                continue
+                            kind, level, direction = 0, 0.0, 1
+                        elif candidate == 0:
+                            kind, level, direction = 1, touch_depth, 1
+                        else:
+                            kind, level, direction = 0, 0.0, -1
+                        g_a = _event_value(kind, y, p, level, x_eq, rest)
+                        g_b = _event_value(kind, probe, p, level, x_eq, rest)
+                        if g_a == 0.0 and ta == 0.0:
+                            g_a = -direction * 1e-300  # a piece starts on its boundary
+                        crossed = (g_a < 0.0 <= g_b) if direction > 0 else (g_a > 0.0 >= g_b)
+                        if not crossed:
+                            continue
+                        hi = _root(2, ta, tb, g_a, g_b, y_start, 0.0, rcont, p, kind, level,
+                                   x_eq, rest, trial, 1e-15 * max(1.0, t0))
+                        if hi < best:
+                            best, fired = hi, candidate
+                    t_stop = best if fired >= 0 else tb
+                    if fired == 1 and not rising:
+                        # a lowest point: if below the touch depth, the touch was passed and
+                        # left inside this interval; it is found between its start and the turn
+                        _flight_state(t_stop, y_start, p, trial)
+                        if trial[1] > touch_depth:
+                            t_stop = _root(2, ta, t_stop, y[1] - touch_depth,
+                                           trial[1] - touch_depth, y_start, 0.0, rcont, p, 1,
+                                           touch_depth, x_eq, rest, trial, 1e-15 * max(1.0, t0))
+                            fired = 0
+                    _flight_state(t_stop, y_start, p, y)
+                    t = t0 + t_stop
+                    n_samples = _sample(t, y, 0.0, 0.0, PULL_OUT, count, impact, p, e0, audit,
+                                        samples, n_samples)
+                    needed += 1
+                    ta = t_stop
+                if fired < 0:
+                    break  # t_end
+                if rising:
+                    if math.isnan(falls[count - 1, 13]) or (
+                            falls[count - 1, 15] - y[1] > falls[count - 1, 13]):
+                        falls[count - 1, 13] = falls[count - 1, 15] - y[1]
+                        falls[count - 1, 14] = t
+                    rising = False
+                elif fired == 0:
+                    landed = True
+                else:
+                    rising = True
+            if not landed:
+                break  # t_end
+            # touch: a new fall
+            if count >= max_falls:
+                termination = 1
+                break
+            if memory == 0:
+                surface = y[1]
+            row_index = count
+            falls[row_index, :] = np.nan
+            falls[row_index, 0], falls[row_index, 1] = count + 1.0, t
+            falls[row_index, 2], falls[row_index, 3] = y[3], y[2]
+            falls[row_index, 4] = y[1] - surface
+            falls[row_index, 5], falls[row_index, 6] = y[1] - surface, t
+            falls[row_index, 8], falls[row_index, 9] = y[4], 0.0
+            _soil_record(falls[row_index], soil)
+            count += 1
+            if memory == 0:
+                stage = SINKAGE
+            elif memory == 2:
+                stage = ELASTIC
+                ascending = False
+            else:
+                loss = 0.5 * m_us * y[3] ** 2
+                impact += loss
+                falls[row_index, 9] = loss
+                y[3] = 0.0
+                load = _load(y, p)
+                if load < -LOAD_TOLERANCE * weight:
+                    falls[row_index, 10], falls[row_index, 11] = t, t
+                    stage = PULL_OUT
+                elif load > _force(law, y[1], radius, p[6], n, soil[5], soil[6], nodes,
+                                   weights):
+                    stage = SINKAGE
+                else:
+                    stage = DWELL
+    return count, termination, error, flags, audit[0] / audit[1], n_samples, needed, y[4]
+
+
+@njit(parallel=True, cache=True)
+def simulate_batch(parameters, nodes, weights, falls, summary):
+    """Run every row of `parameters` in parallel; fills `falls` (cases x max_falls x fields)
+    and `summary` (cases x 6: falls, termination, error, flags, residual, final soil work)."""
+    empty = np.empty((0, len(SAMPLE_FIELDS)))
+    for case in prange(parameters.shape[0]):
+        result = simulate_case(parameters[case], nodes[case], weights[case], falls[case], empty)
+        summary[case, 0], summary[case, 1], summary[case, 2] = result[0], result[1], result[2]
+        summary[case, 3], summary[case, 4], summary[case, 5] = result[3], result[4], result[7]
+
+
+# --- the Python side -------------------------------------------------------------------------
+
+
+def quadrature(n: float, law: str):
+    """Gauss-Jacobi nodes and weights for the arc law (zeros of length 1 for the others)."""
+    from .wheel_force import ARC_QUADRATURE_NODES, _jacobi_rule
+
+    if law != "bekker-arc":
+        return np.zeros(ARC_QUADRATURE_NODES), np.zeros(ARC_QUADRATURE_NODES)
+    return _jacobi_rule(float(n), ARC_QUADRATURE_NODES)
+
+
+def parameters_of(scenario) -> np.ndarray:
+    """A scenario as one row of :data:`PARAMETERS`."""
+    soil, rover, options = scenario.soil, scenario.rover, scenario.options
+
+    def optional(value):
+        return np.nan if value is None else value
+
+    values = dict(
+        sprung_mass=rover.sprung_mass, unsprung_mass=rover.unsprung_mass,
+        suspension_stiffness=rover.suspension_stiffness,
+        suspension_damping=rover.suspension_damping, gravity=scenario.gravity,
+        radius=scenario.wheel.radius, width=scenario.wheel.width,
+        drop_height=scenario.drop_height, n=soil.n, k_c=soil.k_c, k_phi=soil.k_phi,
+        cohesion=soil.cohesion, density=optional(soil.density),
+        diameter_exponent=soil.diameter_exponent, multipass_k1=optional(soil.multipass_k1),
+        multipass_k2=optional(soil.multipass_k2), multipass_k3=optional(soil.multipass_k3),
+        wong_k0=optional(soil.wong_k0), wong_kuA=optional(soil.wong_kuA), slip=options.slip,
+        t_end=scenario.run.t_end, rtol=scenario.run.rtol, max_falls=scenario.run.max_falls,
+        force_law=LAWS.index(options.force_law), memory=MEMORIES.index(options.memory),
+        soil_change=SOIL_CHANGES.index(options.soil_change),
+        reece_gravity_scaling=float(options.reece_gravity_scaling),
+        wide_contact_error=float(options.wide_contact == "error"),
+    )
+    return np.array([values[name] for name in PARAMETERS], dtype=float)
+
+
+def warning_messages(flags: int) -> list[str]:
+    """The warnings a run's flags stand for (the reference engine words them per fall)."""
+    messages = []
+    if flags & WIDE_CONTACT:
+        messages.append("contact half-angle passes 45 deg, where the triangular laws stop "
+                        "holding; 'bekker-arc' holds to the wheel's radius")
+    if flags & EXTRAPOLATED:
+        messages.append(f"density outside {DENSITY_LOW:g}-{DENSITY_HIGH:g} kg/m^3, the range "
+                        "taken for the density law (Eqs. 13-14): its moduli are an extrapolation")
+    if flags & LINE_RAISED:
+        messages.append("Wong's k_A = k_0 + k_uA z_A is too soft at small sinkage for the "
+                        "wheel's unloading line to stay under the virgin curve; its slope was "
+                        "raised to the least that does (no energy is created)")
+    return messages
+
+
+def raise_for(error: int, scenario) -> None:
+    """Raise the clear error a run's error code stands for."""
+    from .errors import SinkageBeyondRadiusError, SoftfallInputError
+
+    if error == 1:
+        raise SinkageBeyondRadiusError(
+            f"sinkage reached the wheel radius {scenario.wheel.radius:g} m: no force law of the "
+            "model holds there (MODEL.md); use a larger wheel, a stiffer soil or a lower drop")
+    if error == 2:
+        raise SoftfallInputError(
+            "contact half-angle passes 45 deg, where the triangular laws stop holding, and "
+            "model.wide_contact = 'error'; 'bekker-arc' holds to the wheel's radius")
+
+
+def simulate_fast(scenario, samples: int = 4096):
+    """The fast engine behind :func:`softfall.simulate` (``engine="fast"``)."""
+    import warnings
+
+    import pandas as pd
+
+    from .errors import ContactAngleWarning, ExtrapolationWarning, UnloadingLineWarning
+    from .results import build_result
+
+    row = parameters_of(scenario)
+    nodes, weights = quadrature(scenario.soil.n, scenario.options.force_law)
+    falls = np.full((scenario.run.max_falls, len(FALL_FIELDS)), np.nan)
+    while True:
+        buffer = np.empty((samples, len(SAMPLE_FIELDS)))
+        count, termination, error, flags, _, recorded, needed, _ = simulate_case(
+            row, nodes, weights, falls, buffer)
+        if needed <= samples:
+            break
+        samples = needed + 16
+    raise_for(error, scenario)
+    messages = warning_messages(flags)
+    for flag, message, category in zip(
+            (WIDE_CONTACT, EXTRAPOLATED, LINE_RAISED), warning_messages(7),
+            (ContactAngleWarning, ExtrapolationWarning, UnloadingLineWarning), strict=True):
+        if flags & flag:
+            warnings.warn(message, category, stacklevel=3)
+    first = np.array([[0.0, 0.0, 0.0, *[scenario.touch_speed] * 2, 0.0, 0.0, SINKAGE, 1, 0.0,
+                       0.0, 0.0]])
+    first[0, 1:5] = 0.0, 0.0, scenario.touch_speed, scenario.touch_speed
+    data = np.vstack([first, buffer[:recorded]])
+    series = pd.DataFrame({
+        "time [s]": data[:, 0], "z_s [m]": data[:, 1], "z_us [m]": data[:, 2],
+        "v_s [m/s]": data[:, 3], "v_us [m/s]": data[:, 4], "soil_force [N]": data[:, 5],
+        "sinkage [m]": data[:, 6],
+        "stage": pd.Series(data[:, 7].astype(int)).map(
+            {SINKAGE: "sinkage", DWELL: "dwell", PULL_OUT: "pull-out", ELASTIC: "elastic"}),
+        "fall": data[:, 8].astype(int), "soil_work [J]": data[:, 9],
+        "damper_work [J]": data[:, 10], "impact": data[:, 11],
+    })
+    table = pd.DataFrame(falls[:count], columns=list(FALL_FIELDS))
+    return build_result(scenario, series, table, TERMINATIONS[termination], messages)
