@@ -267,17 +267,17 @@ def _root(mode, lo, hi, g_lo, g_hi, y0, h, rcont, p, kind, level, x_eq, rest, pr
           tolerance):
     """Illinois method for the event (kind, level) between lo and hi, where it changes sign.
 
-    Returns the end of the final bracket past the boundary (the event is then over), or the
-    exact zero if one is hit.
+    Returns the end of the final bracket past the boundary (the event is then over); a zero
+    counts as not yet crossed, so a piece that starts on its boundary finds the crossing inside.
     """
     side = 0
     for _ in range(200):
         mid = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
+        if not lo < mid < hi:  # no progress from an end (a piece starting on its boundary)
+            mid = 0.5 * (lo + hi)
         _state_at(mode, mid, y0, h, rcont, p, probe)
         g_mid = _event_value(kind, probe, p, level, x_eq, rest)
-        if g_mid == 0.0:
-            return mid
-        if (g_mid > 0) == (g_hi > 0):
+        if g_mid != 0.0 and (g_mid > 0) == (g_hi > 0):  # a zero counts as not yet crossed
             hi, g_hi = mid, g_mid
             if side == 1:
                 g_lo *= 0.5
