@@ -5,9 +5,9 @@ What differs from the reference engine is only how the equations are solved:
 * flight and dwell are linear, so they are solved in closed form (the centre of mass falls
   freely while the suspension's relative motion is a damped oscillator; in dwell the sprung mass
   alone is one), and the damper's work is the oscillator's loss of energy, exactly;
-* sinkage and Wong's elastic stage are integrated by the Dormand-Prince 5(4) pair with error
-  control (Dormand & Prince, J. Comput. Appl. Math. 6, 1980) and its 4th-order dense output
-  (Hairer, Norsett & Wanner, *Solving ODEs I*, II.6);
+* sinkage and Wong's elastic stage are integrated by Dormand and Prince's 8(5,3) pair with its
+  7th-order dense output (Hairer, Norsett & Wanner, *Solving ODEs I*, II.10), the method of the
+  reference engine, with the same error control;
 * every stage boundary is a root of its event function, found by the Illinois method on the
   closed form or the dense output; steps (and, in closed-form stages, the intervals that are
   searched for sign changes) are bounded by a twentieth of the shortest natural period, as in the
@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 from numba import njit, prange
+from scipy.integrate._ivp import dop853_coefficients as _dop853
 
 #: Row layout of a case's parameters (SI; options as codes).
 PARAMETERS = (
@@ -59,26 +60,12 @@ STANDARD_GRAVITY = 9.80665
 DENSITY_LOW, DENSITY_HIGH = 1500.0, 1800.0
 STEP_FRACTION = 1.0 / 20.0
 LOAD_TOLERANCE = 1e-9  # as the reference engine's
-#: The 5(4) pair runs at this fraction of the requested rtol: DOP853 in the reference engine is
-#: far more accurate than its rtol, and the fast engine must be no less accurate than it.
-TOLERANCE_FACTOR = 1e-2
 
-# Dormand-Prince 5(4): nodes, stages, 5th-order weights (= last stage, FSAL), error weights
-# (5th minus 4th order) and the dense-output weights of Hairer's DOPRI5.
-_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
-_A = np.array([
-    [0, 0, 0, 0, 0, 0],
-    [1 / 5, 0, 0, 0, 0, 0],
-    [3 / 40, 9 / 40, 0, 0, 0, 0],
-    [44 / 45, -56 / 15, 32 / 9, 0, 0, 0],
-    [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0, 0],
-    [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656, 0],
-    [35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84],
-])
-_E = np.array([71 / 57600, 0.0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40])
-_D = np.array([-12715105075 / 11282082432, 0.0, 87487479700 / 32700410799,
-               -10690763975 / 1880347072, 701980252875 / 199316789632,
-               -1453857185 / 822651844, 69997945 / 29380423])
+# Dormand-Prince 8(5,3), the method of the reference engine (scipy's DOP853): its coefficient
+# tables are taken from scipy as data, so that both engines integrate with the same method.
+_A, _B = _dop853.A, _dop853.B
+_E3, _E5, _D = _dop853.E3, _dop853.E5, _dop853.D
+STAGES, EXTENDED = _dop853.N_STAGES, _dop853.N_STAGES_EXTENDED
 
 
 # --- soil and force (the same equations as pressure_sinkage, soil_change, wheel_force) -------
@@ -206,13 +193,19 @@ def _load(y, p):
 
 
 @njit(cache=True)
-def _rhs(y, p, mode, surface, k_z, pressure_coefficient, line, nodes, weights, out):
-    suspension = p[2] * (y[0] - y[1]) + p[3] * (y[2] - y[3])
+def _stage_force(y, p, mode, surface, soil, line, nodes, weights):
+    """Soil force on the wheel in a sinkage (virgin curve) or elastic (Wong's line) stage."""
     if mode == SINKAGE:
-        force = _force(int(p[23]), y[1] - surface, p[5], p[6], p[8], pressure_coefficient, k_z,
-                       nodes, weights)
-    else:
-        force = max(0.0, line[1] - line[2] * (line[0] - y[1]))
+        return _force(int(p[23]), y[1] - surface, p[5], p[6], p[8], soil[5], soil[6], nodes,
+                      weights)
+    return max(0.0, line[1] - line[2] * (line[0] - y[1]))
+
+
+@njit(cache=True)
+def _rhs(y, p, mode, surface, soil, line, nodes, weights, out):
+    """Eqs. (25-27) with the stage's soil force, and the rates of soil and damper work."""
+    suspension = p[2] * (y[0] - y[1]) + p[3] * (y[2] - y[3])
+    force = _stage_force(y, p, mode, surface, soil, line, nodes, weights)
     out[0], out[1] = y[2], y[3]
     out[2] = p[4] - suspension / p[0]
     out[3] = p[4] + (suspension - force) / p[1]
@@ -222,12 +215,36 @@ def _rhs(y, p, mode, surface, k_z, pressure_coefficient, line, nodes, weights, o
 
 
 @njit(cache=True)
-def _dense(theta, h, y0, rcont, out):
-    """Hairer's DOPRI5 dense output at ``t0 + theta h``."""
-    one_minus = 1.0 - theta
+def _dense_rows(y, y_new, h, stages, p, stage, surface, soil, line, nodes, weights, trial, rcont):
+    """The three extra stages of DOP853 and its 7 interpolation rows, for the step y -> y_new."""
+    for s in range(STAGES + 1, EXTENDED):
+        for i in range(6):
+            acc = 0.0
+            for j in range(s):
+                acc += _A[s, j] * stages[j, i]
+            trial[i] = y[i] + h * acc
+        _rhs(trial, p, stage, surface, soil, line, nodes, weights, stages[s])
     for i in range(6):
-        out[i] = y0[i] + theta * (rcont[0, i] + one_minus * (rcont[1, i] + theta * (
-            rcont[2, i] + one_minus * rcont[3, i])))
+        delta = y_new[i] - y[i]
+        rcont[0, i] = delta
+        rcont[1, i] = h * stages[0, i] - delta
+        rcont[2, i] = 2.0 * delta - h * (stages[0, i] + stages[STAGES, i])
+        for k in range(4):
+            acc = 0.0
+            for j in range(EXTENDED):
+                acc += _D[k, j] * stages[j, i]
+            rcont[3 + k, i] = h * acc
+
+
+@njit(cache=True)
+def _dense(theta, h, y0, rcont, out):
+    """DOP853's dense output at ``t0 + theta h`` from its 7 interpolation rows `rcont`."""
+    for i in range(6):
+        value = 0.0
+        for row in range(rcont.shape[0] - 1, -1, -1):
+            value += rcont[row, i]
+            value *= theta if (rcont.shape[0] - 1 - row) % 2 == 0 else 1.0 - theta
+        out[i] = y0[i] + value
 
 
 @njit(cache=True)
@@ -244,6 +261,9 @@ def _event_value(kind, y, p, level, x_eq, rest):
         bound = math.sqrt(2.0 * energy * (p[2] + p[3] ** 2 / p[0]))
         weight = (p[0] + p[1]) * p[4]
         return min(weight - bound, level - weight - bound)
+    if kind == 5:  # rate of the load with the wheel held, k_s v_s + c_s a_s
+        acceleration = p[4] - (p[2] * (y[0] - y[1]) + p[3] * y[2]) / p[0]
+        return p[2] * y[2] + p[3] * acceleration
     # kind 4: rest margin on Wong's elastic line; rest = (slope, z_eq, threshold)
     energy = (0.5 * p[0] * y[2] ** 2 + 0.5 * p[1] * y[3] ** 2
               + 0.5 * p[2] * (y[0] - y[1] - x_eq) ** 2 + 0.5 * rest[0] * (y[1] - rest[1]) ** 2)
@@ -330,7 +350,7 @@ def simulate_case(p, nodes, weights, falls, samples):
     """
     m_s, m_us, k_s, g, radius = p[0], p[1], p[2], p[4], p[5]
     law, memory, max_falls, t_end = int(p[23]), int(p[24]), int(p[22]), p[20]
-    rtol = p[21] * TOLERANCE_FACTOR
+    rtol = p[21]
     weight = (m_s + m_us) * g
     x_eq = m_s * g / k_s
     v0 = math.sqrt(2.0 * g * p[7])
@@ -348,6 +368,9 @@ def simulate_case(p, nodes, weights, falls, samples):
     tangent = (n + 0.5) * soil[6] * s_static ** (n - 0.5)
     omega_squared = max(omega_squared, tangent / m_us)
     max_step = STEP_FRACTION * 2.0 * math.pi / math.sqrt(omega_squared)
+    # closed-form stages only need their own oscillator's period to see every crossing
+    flight_step = STEP_FRACTION * 2.0 * math.pi / math.sqrt(k_s * (1.0 / m_s + 1.0 / m_us))
+    dwell_step = STEP_FRACTION * 2.0 * math.pi / math.sqrt(k_s / m_s)
 
     y = np.array([0.0, 0.0, v0, v0, 0.0, 0.0])
     trial = np.empty(6)
@@ -363,8 +386,8 @@ def simulate_case(p, nodes, weights, falls, samples):
     stage = SINKAGE
     rest = np.zeros(3)
     ascending = True
-    stages = np.empty((7, 6))
-    rcont = np.empty((4, 6))
+    stages = np.empty((EXTENDED, 6))
+    rcont = np.empty((7, 6))
     f_new = np.empty(6)
     y_new = np.empty(6)
     probe = np.empty(6)
@@ -392,7 +415,7 @@ def simulate_case(p, nodes, weights, falls, samples):
                     termination = 2
                     break
             h = max_step * 1e-2
-            force = _rhs(y, p, stage, surface, soil[6], soil[5], line, nodes, weights,
+            force = _rhs(y, p, stage, surface, soil, line, nodes, weights,
                          stages[0])
             fired = -1
             first_step = True
@@ -400,38 +423,37 @@ def simulate_case(p, nodes, weights, falls, samples):
                 if t >= t_end:
                     break
                 h = min(h, max_step, t_end - t)
-                for s in range(1, 7):
+                for s in range(1, STAGES):
                     for i in range(6):
                         acc = 0.0
                         for j in range(s):
                             acc += _A[s, j] * stages[j, i]
                         trial[i] = y[i] + h * acc
-                    _rhs(trial, p, stage, surface, soil[6], soil[5], line, nodes, weights,
+                    _rhs(trial, p, stage, surface, soil, line, nodes, weights,
                          stages[s])
                 for i in range(6):
-                    y_new[i] = trial[i]
-                err = 0.0
-                for i in range(6):
                     acc = 0.0
-                    for s in range(7):
-                        acc += _E[s] * stages[s, i]
+                    for j in range(STAGES):
+                        acc += _B[j] * stages[j, i]
+                    y_new[i] = y[i] + h * acc
+                _rhs(y_new, p, stage, surface, soil, line, nodes, weights,
+                     stages[STAGES])
+                err5, err3 = 0.0, 0.0  # scipy's DOP853 error norm
+                for i in range(6):
+                    acc5, acc3 = 0.0, 0.0
+                    for j in range(STAGES + 1):
+                        acc5 += _E5[j] * stages[j, i]
+                        acc3 += _E3[j] * stages[j, i]
                     sc = atol[i] + rtol * max(abs(y[i]), abs(y_new[i]))
-                    err += (h * acc / sc) ** 2
-                err = math.sqrt(err / 6.0)
+                    err5 += (acc5 / sc) ** 2
+                    err3 += (acc3 / sc) ** 2
+                err = 0.0
+                if err5 > 0.0 or err3 > 0.0:
+                    err = h * err5 / math.sqrt((err5 + 0.01 * err3) * 6.0)
                 if not err <= 1.0:
-                    h *= max(0.2, 0.9 * err ** -0.2) if err == err else 0.2
+                    h *= max(0.2, 0.9 * err ** -0.125) if err == err else 0.2
                     continue
-                # accepted: dense output coefficients
-                for i in range(6):
-                    difference = y_new[i] - y[i]
-                    bspl = h * stages[0, i] - difference
-                    rcont[0, i] = difference
-                    rcont[1, i] = bspl
-                    rcont[2, i] = difference - h * stages[6, i] - bspl
-                    acc = 0.0
-                    for s in range(7):
-                        acc += _D[s] * stages[s, i]
-                    rcont[3, i] = h * acc
+                dense_ready = False
                 # events of the step: (kind, level, direction); earliest root wins
                 best = 2.0
                 for candidate in range(3):
@@ -459,6 +481,10 @@ def simulate_case(p, nodes, weights, falls, samples):
                     crossed = (g0 < 0.0 <= g1) if direction > 0 else (g0 > 0.0 >= g1)
                     if not crossed:
                         continue
+                    if not dense_ready:
+                        _dense_rows(y, y_new, h, stages, p, stage, surface, soil, line, nodes,
+                                    weights, trial, rcont)
+                        dense_ready = True
                     root = _root(0, 0.0, 1.0, g0, g1, y, h, rcont, p, kind, level, x_eq, rest,
                                  probe, 1e-15)
                     if root < best:
@@ -477,8 +503,12 @@ def simulate_case(p, nodes, weights, falls, samples):
                 else:
                     t_new = t + h
                     fired = -1
-                force = _rhs(y_new, p, stage, surface, soil[6], soil[5], line, nodes, weights,
-                             f_new)
+                if fired >= 0:  # f at the event's state; else FSAL: the last stage is f(y_new)
+                    force = _rhs(y_new, p, stage, surface, soil, line, nodes, weights, f_new)
+                else:
+                    force = _stage_force(y_new, p, stage, surface, soil, line, nodes, weights)
+                    for i in range(6):
+                        f_new[i] = stages[STAGES, i]
                 t = t_new
                 for i in range(6):
                     y[i] = y_new[i]
@@ -489,7 +519,7 @@ def simulate_case(p, nodes, weights, falls, samples):
                 if fired >= 0:
                     break
                 first_step = False
-                h *= min(5.0, max(0.2, 0.9 * max(err, 1e-10) ** -0.2))
+                h *= 10.0 if err == 0.0 else min(10.0, 0.9 * err ** -0.125)
             if fired < 0:
                 break  # t_end
             if stage == SINKAGE:
@@ -564,9 +594,21 @@ def simulate_case(p, nodes, weights, falls, samples):
                            _event_value(2, y, p, force_max, x_eq, rest),
                            _event_value(3, y, p, force_max, x_eq, rest)])
             gb = np.empty(3)
+            # intervals are cut at the turns of the load, so that L is monotone in each
+            rising = _event_value(5, y, p, 0.0, x_eq, rest) > 0
             while fired < 0 and t0 + ta < t_end:
-                tb = min(ta + max_step, t_end - t0)
+                tb = min(ta + dwell_step, t_end - t0)
                 _dwell_state(tb, y_start, p, probe)
+                rate_a = _event_value(5, y, p, 0.0, x_eq, rest)
+                rate_b = _event_value(5, probe, p, 0.0, x_eq, rest)
+                if ta == 0.0 or (rate_a > 0) != rising:
+                    rate_a = 1e-300 if rising else -1e-300  # starts on (or just past) a turn
+                turned = (rate_b <= 0.0) if rising else (rate_b >= 0.0)
+                if turned:
+                    tb = _root(1, ta, tb, rate_a, rate_b, y_start, 0.0, rcont, p, 5, 0.0, x_eq,
+                               rest, trial, 1e-15 * max(1.0, t0))
+                    _dwell_state(tb, y_start, p, probe)
+                    rising = not rising
                 gb[0] = _event_value(2, probe, p, -LOAD_TOLERANCE * weight, x_eq, rest)
                 gb[1] = _event_value(2, probe, p, force_max, x_eq, rest)
                 gb[2] = _event_value(3, probe, p, force_max, x_eq, rest)
@@ -621,7 +663,7 @@ def simulate_case(p, nodes, weights, falls, samples):
             while not landed:
                 t0, y_start, ta, fired = t, y.copy(), 0.0, -1
                 while fired < 0 and t0 + ta < t_end:
-                    tb = min(ta + max_step, t_end - t0)
+                    tb = min(ta + flight_step, t_end - t0)
                     _flight_state(tb, y_start, p, probe)
                     best = 1e300
                     for candidate in range(2):

@@ -216,14 +216,15 @@ class _ReferenceRun:
                     fired = index
         return solution, fired
 
-    def _crossed_before_turn(self, solution, level, beyond_is_deeper):
-        """A monotone piece that ended at a turn of the wheel beyond `level` crossed it inside
-        its last step and came back before the step's end, where events are checked. Locate the
-        crossing on the dense output, cut the piece there and return its (t, y), else None."""
-        t_turn, depth = solution.t[-1], solution.y[1, -1]
-        if (depth > level) != beyond_is_deeper or depth == level:
+    def _crossed_before_turn(self, solution, boundary):
+        """A monotone piece that ended at a turn beyond a boundary crossed it inside its last
+        step and came back before the step's end, where events are checked. `boundary(y)` is
+        negative before the crossing. Locate the crossing on the dense output, cut the piece
+        there and return its (t, y), else None."""
+        t_turn = solution.t[-1]
+        if not boundary(solution.y[:, -1]) > 0:
             return None
-        t_cross = brentq(lambda s: solution.sol(s)[1] - level, solution.t[-2], t_turn,
+        t_cross = brentq(lambda s: boundary(solution.sol(s)), solution.t[-2], t_turn,
                          xtol=1e-15, rtol=4 * np.finfo(float).eps)
         y_cross = solution.sol(t_cross)
         stage, t, y, *rest = self.segments[-1]
@@ -280,7 +281,18 @@ class _ReferenceRun:
                 raise SoftfallInputError(message)
             self._warn(message, ContactAngleWarning)
 
-    def dwell(self, t, y):
+    def load_rate(self, y):
+        """dL/dt with the wheel held: k_s v_s + c_s a_s."""
+        acceleration = self.g - (self.k_s * (y[0] - y[1]) + self.c_s * y[2]) / self.m_s
+        return self.k_s * y[2] + self.c_s * acceleration
+
+    def dwell(self, t, y, rising=None):
+        """The wheel held at its deepest point, in pieces between turns of the load L, so that
+        L is monotone in each and neither lift-off nor sinking again can be stepped over.
+        `rising` says which way L moves in this piece (from dL/dt at the start of a dwell,
+        flipped at every turn)."""
+        if rising is None:
+            rising = self.load_rate(y) > 0
         fall = self.falls[-1]
         if np.isnan(fall["dwell_start"]):
             fall["dwell_start"] = t
@@ -289,16 +301,28 @@ class _ReferenceRun:
         if rest(t, y) > 0:
             fall["dwell_end"] = t
             return self.finish("rest", t)
+        boundaries = (lambda y: -(self.load(y) + self.load_tolerance),
+                      lambda y: self.load(y) - force_max)
         solution, fired = self._integrate(
             DWELL, self._rhs_dwell, t, y,
             [_event(lambda t, y: self.load(y) + self.load_tolerance, -1),
              _event(lambda t, y: self.load(y) - force_max, +1),
-             _event(rest, +1)],
+             _event(rest, +1),
+             _event(lambda t, y: self.load_rate(y), -1 if rising else +1, start=t)],
         )
         t, y = solution.t[-1], solution.y[:, -1].copy()
         fall["dwell_end"] = t
         if fired is None:
             return None
+        if fired == 3:
+            for index, boundary in enumerate(boundaries):
+                crossing = self._crossed_before_turn(solution, boundary)
+                if crossing is not None:
+                    (t, y), fired = crossing, index
+                    fall["dwell_end"] = t
+                    break
+            else:
+                return (lambda t, y: self.dwell(t, y, rising=not rising)), t, y
         return (self.liftoff, self.sinkage, lambda t, y: self.finish("rest", t))[fired], t, y
 
     def elastic(self, t, y):
@@ -330,8 +354,9 @@ class _ReferenceRun:
         if fired == 2:
             return self.finish("rest", t)
         if fired == 1:
-            boundary = line.release if ascending else line.depth
-            crossing = self._crossed_before_turn(solution, boundary, not ascending)
+            crossing = self._crossed_before_turn(
+                solution, (lambda y: line.release - y[1]) if ascending else
+                (lambda y: y[1] - line.depth))
             if crossing is not None:
                 (t, y), fired = crossing, 0
         if ascending:
@@ -380,7 +405,7 @@ class _ReferenceRun:
             if fired is None:
                 return None
             if fired == 1:
-                crossing = self._crossed_before_turn(descent, touch_depth, True)
+                crossing = self._crossed_before_turn(descent, lambda y: y[1] - touch_depth)
                 if crossing is None:
                     continue
                 t, y = crossing
