@@ -92,7 +92,10 @@ def test_rest_sinkage_approaches_static_sinkage_from_above_when_loaded_slowly():
     assert 0 <= excess < 0.08
 
 
-@pytest.mark.parametrize("path", sorted(EXAMPLES.glob("*.toml")), ids=lambda p: p.stem)
+SCENARIOS = sorted(p for p in EXAMPLES.glob("*.toml") if p.name != "sweep.toml")
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
 @pytest.mark.parametrize("memory", ["reset", "plastic", "wong"])
 @pytest.mark.parametrize("law", ["triangular", "triangular-exact", "bekker-arc"])
 def test_energy_audit_closes_on_every_example(path, memory, law):

@@ -133,6 +133,27 @@ def paper(scenario_path, out_dir, force):
 
 
 @main.command()
+@click.argument("spec", type=click.Path(path_type=Path))
+@click.option("--out", "out_dir", type=click.Path(path_type=Path), default=Path("sweep-out"),
+              show_default=True, help="Folder to write sweep.nc and heatmap.png into.")
+@click.option("--force", is_flag=True, help="Overwrite existing outputs.")
+@clean_errors
+def sweep(spec, out_dir, force):
+    """Run the cases of a sweep SPEC (TOML) on the fast engine, in parallel."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+
+    from .sweep import run_sweep
+
+    with Progress(BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), console=errors) as bar:
+        task = bar.add_task("cases", total=100)
+        dataset, written = run_sweep(spec, out_dir, force=force, progress=lambda done: bar.update(
+            task, completed=100 * done))
+    failed = int((dataset["error"] > 0).sum())
+    console.print(f"{dataset.sizes['case']} cases, {failed} stopped on an error; wrote "
+                  + ", ".join(str(p) for p in written), highlight=False)
+
+
+@main.command()
 @click.option("--file", "soil_file", type=click.Path(path_type=Path),
               help="List the sets of this soil file instead of the built-in ones.")
 @clean_errors

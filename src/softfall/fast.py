@@ -386,6 +386,9 @@ def simulate_case(p, nodes, weights, falls, samples):
     stage = SINKAGE
     rest = np.zeros(3)
     ascending = True
+    y_start = np.empty(6)
+    ga, gb = np.empty(3), np.empty(3)
+    h_last = max_step * 1e-2  # first step of a stage: the last accepted one, else small
     stages = np.empty((EXTENDED, 6))
     rcont = np.empty((7, 6))
     f_new = np.empty(6)
@@ -414,7 +417,7 @@ def simulate_case(p, nodes, weights, falls, samples):
                 if _event_value(4, y, p, 0.0, x_eq, rest) > 0:
                     termination = 2
                     break
-            h = max_step * 1e-2
+            h = min(h_last, max_step)
             force = _rhs(y, p, stage, surface, soil, line, nodes, weights,
                          stages[0])
             fired = -1
@@ -519,6 +522,7 @@ def simulate_case(p, nodes, weights, falls, samples):
                 if fired >= 0:
                     break
                 first_step = False
+                h_last = h
                 h *= 10.0 if err == 0.0 else min(10.0, 0.9 * err ** -0.125)
             if fired < 0:
                 break  # t_end
@@ -588,12 +592,11 @@ def simulate_case(p, nodes, weights, falls, samples):
                 break
             fired = -1
             t0 = t
-            y_start = y.copy()
+            y_start[:] = y
             ta = 0.0
-            ga = np.array([_event_value(2, y, p, -LOAD_TOLERANCE * weight, x_eq, rest),
-                           _event_value(2, y, p, force_max, x_eq, rest),
-                           _event_value(3, y, p, force_max, x_eq, rest)])
-            gb = np.empty(3)
+            ga[0] = _event_value(2, y, p, -LOAD_TOLERANCE * weight, x_eq, rest)
+            ga[1] = _event_value(2, y, p, force_max, x_eq, rest)
+            ga[2] = _event_value(3, y, p, force_max, x_eq, rest)
             # intervals are cut at the turns of the load, so that L is monotone in each
             rising = _event_value(5, y, p, 0.0, x_eq, rest) > 0
             while fired < 0 and t0 + ta < t_end:
@@ -661,7 +664,8 @@ def simulate_case(p, nodes, weights, falls, samples):
             # point, then down to the touch or a lowest point above the soil, and so on
             landed, rising = False, True
             while not landed:
-                t0, y_start, ta, fired = t, y.copy(), 0.0, -1
+                t0, ta, fired = t, 0.0, -1
+                y_start[:] = y
                 while fired < 0 and t0 + ta < t_end:
                     tb = min(ta + flight_step, t_end - t0)
                     _flight_state(tb, y_start, p, probe)
