@@ -83,8 +83,10 @@ def fall_table(falls, title: str) -> Table:
 @click.option("--out", "out_dir", type=click.Path(path_type=Path),
               help="Folder to write falls.csv, timeseries.csv, energy.csv and result.nc into.")
 @click.option("--force", is_flag=True, help="Overwrite existing output files.")
+@click.option("--engine", type=click.Choice(["reference", "fast"]), default="reference",
+              show_default=True, help="scipy reference engine or the compiled fast engine.")
 @clean_errors
-def run(scenario, out_dir, force):
+def run(scenario, out_dir, force, engine):
     """Simulate SCENARIO (a TOML file) and print the per-fall table and the energy residual."""
     from .scenario import load_scenario
     from .simulate import simulate
@@ -92,7 +94,7 @@ def run(scenario, out_dir, force):
     loaded = load_scenario(scenario)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        result = simulate(loaded)
+        result = simulate(loaded, engine=engine)
     options = loaded.options
     console.print(fall_table(result.falls, (
         f"{loaded.name}: {len(result.falls)} falls, law {options.force_law!r}, memory "
