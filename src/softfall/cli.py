@@ -11,6 +11,7 @@ import warnings
 from pathlib import Path
 
 import click
+import pandas as pd
 from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
@@ -153,6 +154,98 @@ def sweep(spec, out_dir, force):
     failed = int((dataset["error"] > 0).sum())
     console.print(f"{dataset.sizes['case']} cases, {failed} stopped on an error; wrote "
                   + ", ".join(str(p) for p in written), highlight=False)
+
+
+@main.command()
+@click.argument("data", type=click.Path(path_type=Path))
+@click.option("--model", type=click.Choice(["bekker", "upadhyaya", "reece", "wong", "all"]),
+              default="bekker", show_default=True, help="What to fit (Bekker always is).")
+@click.option("--out", "out_dir", type=click.Path(path_type=Path), default=Path("fit-out"),
+              show_default=True, help="Folder for soil.toml, fit.png and summary.csv.")
+@click.option("--cohesion", type=float, default=0.0, show_default=True,
+              help="Soil cohesion [Pa], for Reece's form and the soil file.")
+@click.option("--unit-weight", type=float, default=0.0, show_default=True,
+              help="Soil unit weight [N/m^3], for Reece's form.")
+@click.option("--force", is_flag=True, help="Overwrite existing outputs.")
+@clean_errors
+def fit(data, model, out_dir, cohesion, unit_weight, force):
+    """Fit soil parameters to plate-sinkage (bevameter) tests in DATA (CSV)."""
+    from . import fit as fitting
+    from .results import write_atomically
+
+    targets = [out_dir / name for name in ("soil.toml", "fit.png", "summary.csv")]
+    for target in targets:
+        if target.exists() and not force:
+            raise SoftfallInputError(f"output {str(target)!r} exists; refusing to overwrite "
+                                     "(use --force)")
+    table = fitting.read_plate_tests(data)
+    models = fitting.MODELS if model == "all" else (model,)
+    fits = fitting.fit_all(table, models, cohesion, unit_weight)
+    summary = pd.concat([f.table() for f in fits.values()], ignore_index=True)
+    shown = Table(title=f"fits to {data}", title_justify="left")
+    for column in ("model", "parameter", "value", "standard error", "unit", "R^2"):
+        shown.add_column(escape(column))
+    for _, row in summary.iterrows():
+        shown.add_row(row["model"], row["parameter"], f"{row['value']:.6g}",
+                      f"{row['standard error']:.3g}", escape(row["unit"]), f"{row['R^2']:.5f}")
+    console.print(shown)
+    for result in fits.values():
+        for message in result.warnings:
+            errors.print(f"[yellow]warning:[/] {escape(message)}", highlight=False,
+                         soft_wrap=True)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    text = fitting.soil_file_text(fits["bekker"], Path(data).name, cohesion, fits.get("wong"))
+    write_atomically(targets[0], lambda p: Path(p).write_text(text))
+    figure = fitting.plot_fits(table, fits["bekker"])
+    write_atomically(targets[1], lambda p: figure.savefig(p, dpi=120, format="png"))
+    write_atomically(targets[2], lambda p: summary.to_csv(p, index=False))
+    console.print("wrote " + ", ".join(str(t) for t in targets), highlight=False)
+
+
+@main.command("synth-bevameter")
+@click.option("--soil", "soil_name", default="lete-sand", show_default=True,
+              help="Built-in soil set to generate readings from.")
+@click.option("--sizes", default="0.05,0.2", show_default=True,
+              help="Plate sizes [m], comma-separated (widths, or diameters if --circular).")
+@click.option("--circular", is_flag=True, help="Circular plates (sizes are diameters).")
+@click.option("--noise", type=float, default=0.03, show_default=True,
+              help="Relative (lognormal) noise on pressure.")
+@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--unload-at", default="", help="Sinkages [m] to unload and reload at, "
+              "comma-separated (needs --k0 and --kua).")
+@click.option("--k0", type=float, default=None, help="Wong's k_0 [N/m^3] for the unloading.")
+@click.option("--kua", type=float, default=None, help="Wong's k_uA [N/m^4] for the unloading.")
+@click.option("--out", "out_file", type=click.Path(path_type=Path), required=True)
+@click.option("--force", is_flag=True, help="Overwrite an existing file.")
+@clean_errors
+def synth_bevameter(soil_name, sizes, circular, noise, seed, unload_at, k0, kua, out_file,
+                    force):
+    """Write synthetic plate-sinkage readings of a known soil, with noise (testing, teaching)."""
+    from dataclasses import replace
+
+    from .fit import synthetic_plate_tests
+    from .results import write_atomically
+    from .soils import get_soil
+
+    if out_file.exists() and not force:
+        raise SoftfallInputError(f"output {str(out_file)!r} exists; refusing to overwrite "
+                                 "(use --force)")
+    try:
+        plate_sizes = [float(v) for v in sizes.split(",")]
+        turns = [float(v) for v in unload_at.split(",") if v.strip()]
+    except ValueError:
+        raise SoftfallInputError(f"--sizes {sizes!r} / --unload-at {unload_at!r}: must be "
+                                 "comma-separated numbers") from None
+    soil = get_soil(soil_name)
+    if turns:
+        if k0 is None or kua is None:
+            raise SoftfallInputError("--unload-at needs --k0 and --kua (Wong's moduli)")
+        soil = replace(soil, wong_k0=k0, wong_kuA=kua)
+    frame = synthetic_plate_tests(soil, plate_sizes, "circular" if circular else "rectangular",
+                                  noise=noise, seed=seed, unload_at=turns)
+    write_atomically(out_file, lambda p: frame.to_csv(p, index=False))
+    console.print(f"wrote {len(frame)} readings of {soil_name!r} to {out_file}",
+                  highlight=False)
 
 
 @main.command()
