@@ -71,7 +71,7 @@ STAGES, EXTENDED = _dop853.N_STAGES, _dop853.N_STAGES_EXTENDED
 # --- soil and force (the same equations as pressure_sinkage, soil_change, wheel_force) -------
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _soil_of_fall(p, fall):
     """(density, unit weight, cohesion, k_c, k_phi, K, k_z, extrapolated) of a fall: Eqs.
     (9-14, 30-31) and (22-23), as :func:`softfall.soil_change.soil_of_fall`."""
@@ -103,7 +103,7 @@ def _soil_of_fall(p, fall):
             extrapolated)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _force(law, s, radius, width, n, pressure_coefficient, k_z, nodes, weights):
     """Soil force [N] at sinkage s [m] by law 0 (Eq. 24), 1 (Eq. 17) or 2 (the arc)."""
     if s <= 0.0:
@@ -127,7 +127,7 @@ def _force(law, s, radius, width, n, pressure_coefficient, k_z, nodes, weights):
 # --- closed forms ----------------------------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _oscillator(t, x0, w0, alpha, omega_squared):
     """Damped oscillator x'' + 2 alpha x' + omega^2 x = 0 from (x0, w0): (x, x') at t.
 
@@ -152,7 +152,7 @@ def _oscillator(t, x0, w0, alpha, omega_squared):
             decay * (w0 * c - (alpha * w0 + omega_squared * x0) * s))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _flight_state(t, y0, p, out):
     """Both masses airborne: the centre of mass falls freely, the relative motion of the
     suspension is a damped oscillator (Eqs. 25-26 with F = 0); damper work from its energy."""
@@ -171,7 +171,7 @@ def _flight_state(t, y0, p, out):
     out[5] = y0[5] + 0.5 * (reduced * (w0 * w0 - w * w) + k_s * (x0 * x0 - x * x))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _dwell_state(t, y0, p, out):
     """Wheel held at rest: the sprung mass oscillates about its equilibrium on the spring."""
     m_s, k_s, c_s, g = p[0], p[2], p[3], p[4]
@@ -186,13 +186,13 @@ def _dwell_state(t, y0, p, out):
 # --- the run ---------------------------------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _load(y, p):
     """Load the wheel puts on the soil, L = m_us g + k_s (z_s - z_us) + c_s (v_s - v_us)."""
     return p[1] * p[4] + p[2] * (y[0] - y[1]) + p[3] * (y[2] - y[3])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _stage_force(y, p, mode, surface, soil, line, nodes, weights):
     """Soil force on the wheel in a sinkage (virgin curve) or elastic (Wong's line) stage."""
     if mode == SINKAGE:
@@ -201,7 +201,7 @@ def _stage_force(y, p, mode, surface, soil, line, nodes, weights):
     return max(0.0, line[1] - line[2] * (line[0] - y[1]))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _rhs(y, p, mode, surface, soil, line, nodes, weights, out):
     """Eqs. (25-27) with the stage's soil force, and the rates of soil and damper work."""
     suspension = p[2] * (y[0] - y[1]) + p[3] * (y[2] - y[3])
@@ -214,7 +214,7 @@ def _rhs(y, p, mode, surface, soil, line, nodes, weights, out):
     return force
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _dense_rows(y, y_new, h, stages, p, stage, surface, soil, line, nodes, weights, trial, rcont):
     """The three extra stages of DOP853 and its 7 interpolation rows, for the step y -> y_new."""
     for s in range(STAGES + 1, EXTENDED):
@@ -236,7 +236,7 @@ def _dense_rows(y, y_new, h, stages, p, stage, surface, soil, line, nodes, weigh
             rcont[3 + k, i] = h * acc
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _dense(theta, h, y0, rcont, out):
     """DOP853's dense output at ``t0 + theta h`` from its 7 interpolation rows `rcont`."""
     for i in range(6):
@@ -247,7 +247,7 @@ def _dense(theta, h, y0, rcont, out):
         out[i] = y0[i] + value
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _event_value(kind, y, p, level, x_eq, rest):
     """Event functions of the stages, as signed distances to the boundary."""
     if kind == 0:  # wheel velocity (max sinkage, apex)
@@ -270,7 +270,7 @@ def _event_value(kind, y, p, level, x_eq, rest):
     return rest[2] - energy
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _state_at(mode, x, y0, h, rcont, p, out):
     """State at `x`: dense output at theta = x of a step h (mode 0), or x seconds into a dwell
     (mode 1) or a flight (mode 2) from y0."""
@@ -282,7 +282,7 @@ def _state_at(mode, x, y0, h, rcont, p, out):
         _flight_state(x, y0, p, out)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _root(mode, lo, hi, g_lo, g_hi, y0, h, rcont, p, kind, level, x_eq, rest, probe,
           tolerance):
     """Illinois method for the event (kind, level) between lo and hi, where it changes sign.
@@ -312,7 +312,7 @@ def _root(mode, lo, hi, g_lo, g_hi, y0, h, rcont, p, kind, level, x_eq, rest, pr
     return hi
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _sample(t, y, force, sinkage, stage, fall, impact, p, e0, audit, samples, n_samples):
     """Audit the energy at one sample (MODEL.md) and record it if there is room.
 
@@ -334,13 +334,13 @@ def _sample(t, y, force, sinkage, stage, fall, impact, p, e0, audit, samples, n_
     return n_samples
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _soil_record(row, soil):
     row[16], row[17], row[18], row[19], row[20], row[21] = (soil[6], soil[1], soil[2], soil[0],
                                                             soil[3], soil[4])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def simulate_case(p, nodes, weights, falls, samples):
     """Run one case; fills `falls` (max_falls x len(FALL_FIELDS)) and, if it has rows,
     `samples` (rows x len(SAMPLE_FIELDS)).
@@ -757,7 +757,7 @@ def simulate_case(p, nodes, weights, falls, samples):
     return count, termination, error, flags, audit[0] / audit[1], n_samples, needed, y[4]
 
 
-@njit(parallel=True, cache=True)
+@njit(parallel=True, cache=True, error_model="numpy")
 def simulate_batch(parameters, nodes, weights, falls, summary):
     """Run every row of `parameters` in parallel; fills `falls` (cases x max_falls x fields)
     and `summary` (cases x 6: falls, termination, error, flags, residual, final soil work)."""
