@@ -89,6 +89,11 @@ def _share_of_first_step(result, column="sinkage_max [m]"):
     return float(steps[0] / steps.sum())
 
 
+def _first_drop(result, column="sinkage_max [m]"):
+    values = _falls(result, column)
+    return float(1 - values[1] / values[0]) if len(values) > 1 else float("nan")
+
+
 def check_claims(scenario: Scenario, constant, changing, linear_soil) -> list[Claim]:
     """Each claim of the paper's Results and Discussion, measured on the two cases.
 
@@ -129,7 +134,9 @@ def check_claims(scenario: Scenario, constant, changing, linear_soil) -> list[Cl
         "With constant soil the change is gradual along the whole period, while with changing "
         "soil it is concentrated between the first and second fall",
         f"share of the whole change of max sinkage that happens between falls 1 and 2: "
-        f"{share_constant:.1%} (constant) vs {share_changing:.1%} (changing)",
+        f"{share_constant:.1%} (constant) vs {share_changing:.1%} (changing); the drop from "
+        f"fall 1 to 2 is {_first_drop(constant):.1%} (constant) and {_first_drop(changing):.1%} "
+        "(changing) of fall 1's sinkage",
         "holds" if clearly else f"does not hold: the shares differ by less than "
         f"{SAME_PATTERN:.0%}, both cases change in much the same pattern",
         {"share_constant": share_constant, "share_changing": share_changing}))
@@ -299,7 +306,7 @@ def _html(sections, images, title) -> str:
              f"{html.escape(title)}</title><style>body{{font-family:sans-serif;max-width:1100px;"
              "margin:2em auto;padding:0 1em;color:#222}table{border-collapse:collapse;"
              "font-size:0.85em;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 6px;"
-             "text-align:right}th{background:#eee}img{max-width:100%}figure{margin:1.5em 0}"
+             "text-align:left}th{background:#eee}img{max-width:100%}figure{margin:1.5em 0}"
              ".holds{color:#176117}.not{color:#a31515}.depends{color:#8a5a00}</style></head>"
              f"<body><h1>{html.escape(title)}</h1>"]
     for section in sections:
