@@ -6,14 +6,13 @@ field is reported with its name, its value and what is allowed. See ``examples/p
 
 import difflib
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from .errors import SoftfallInputError
 from .soil_change import STIFFNESS_UPDATES
 from .soils import Soil, builtin_soils, load_soil_file, pick_soil, soil_from_table, with_overrides
-from .units import read_quantities, unknown_fields
+from .units import read_quantities, read_toml, unknown_fields
 from .wheel_force import FORCE_LAWS
 
 #: Gravity presets [m/s^2].
@@ -265,12 +264,5 @@ def scenario_from_dict(data: dict, base_dir=".", name="scenario") -> Scenario:
 def load_scenario(path) -> Scenario:
     """Read and check a scenario TOML file; soil files it names are relative to it."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise SoftfallInputError(f"scenario {str(path)!r}: no such file") from None
-    except IsADirectoryError:
-        raise SoftfallInputError(f"scenario {str(path)!r}: is a folder, not a file") from None
-    except tomllib.TOMLDecodeError as error:
-        raise SoftfallInputError(f"scenario {str(path)!r}: not valid TOML ({error})") from None
+    data = read_toml(path, "scenario")
     return scenario_from_dict(data, path.parent, name=path.stem)

@@ -6,14 +6,13 @@ form and name them in a scenario (``[soil] file = ...``) or with ``softfall soil
 """
 
 import difflib
-import tomllib
 from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 
 from .errors import SoftfallInputError
 from .soil_change import density_law_moduli
-from .units import read_quantities, unknown_fields
+from .units import read_quantities, read_toml, unknown_fields
 
 #: Quantities a soil set may carry: name -> (kind of unit, rule).
 SOIL_QUANTITIES = {
@@ -116,12 +115,7 @@ def soil_from_table(name: str, table: dict, source: str = "", where: str = "") -
 def load_soil_file(path) -> dict[str, Soil]:
     """Read every soil set of a TOML file (top-level ``source`` string, one table per set)."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise SoftfallInputError(f"soil file {str(path)!r}: no such file") from None
-    except tomllib.TOMLDecodeError as error:
-        raise SoftfallInputError(f"soil file {str(path)!r}: not valid TOML ({error})") from None
+    data = read_toml(path, "soil file")
     source = data.pop("source", str(path))
     sets = {name: soil_from_table(name, table, source, f"{path.name}: [{name}]")
             for name, table in data.items()}

@@ -8,7 +8,6 @@ fast engine's parameters in SI (see :mod:`softfall.batch`). See ``examples/sweep
 """
 
 import itertools
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +17,7 @@ from .batch import CHOICES, NUMERIC
 from .errors import SoftfallInputError
 from .results import write_atomically
 from .scenario import load_scenario
+from .units import read_toml
 
 DISTRIBUTIONS = {"uniform": ("low", "high"), "normal": ("mean", "sd"),
                  "lognormal": ("mean", "sigma")}
@@ -59,12 +59,7 @@ def _axis(name, spec):
 def load_sweep(path):
     """Read a sweep spec: returns (base scenario, cases DataFrame, plot axes (x, y) or None)."""
     path = Path(path)
-    try:
-        spec = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise SoftfallInputError(f"sweep spec {str(path)!r}: no such file") from None
-    except tomllib.TOMLDecodeError as error:
-        raise SoftfallInputError(f"sweep spec {str(path)!r}: not valid TOML ({error})") from None
+    spec = read_toml(path, "sweep spec")
     if "scenario" not in spec:
         raise SoftfallInputError("sweep spec: missing 'scenario' (path of the base scenario)")
     base = load_scenario(path.parent / spec["scenario"])

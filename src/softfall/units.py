@@ -5,8 +5,23 @@ module parses ``"name [unit]"`` keys and converts the value once, on the way in.
 """
 
 import re
+import tomllib
+from pathlib import Path
 
 from .errors import SoftfallInputError
+
+
+def read_toml(path, what: str) -> dict:
+    """The tables of TOML file `path`, or a clear error naming `what` it was to be."""
+    path = Path(path)
+    try:
+        return tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise SoftfallInputError(f"{what} {str(path)!r}: no such file") from None
+    except IsADirectoryError:
+        raise SoftfallInputError(f"{what} {str(path)!r}: is a folder, not a file") from None
+    except tomllib.TOMLDecodeError as error:
+        raise SoftfallInputError(f"{what} {str(path)!r}: not valid TOML ({error})") from None
 
 #: For each kind of quantity, the accepted units and their factor to SI.
 UNITS: dict[str, dict[str, float]] = {
