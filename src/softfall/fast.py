@@ -210,7 +210,8 @@ def _rhs(y, p, mode, surface, soil, line, nodes, weights, out):
     out[2] = p[4] - suspension / p[0]
     out[3] = p[4] + (suspension - force) / p[1]
     out[4] = force * y[3]
-    out[5] = p[3] * (y[2] - y[3]) ** 2
+    relative = y[2] - y[3]
+    out[5] = p[3] * relative * relative
     return force
 
 
