@@ -123,3 +123,17 @@ def test_fit_command_writes_a_soil_set_that_runs(tmp_path):
     fitted = simulate(load_scenario(path))
     assert len(fitted.falls) >= 2 and fitted.energy_residual < 1e-8
     assert np.isclose(load_scenario(path).soil.k_phi, 5.3e6, rtol=0.05)
+
+
+def test_wong_bootstrap_intervals_cover_the_truth():
+    # 3 % noise, two unloadings per plate; bootstrap 95 % intervals: expect ~38 of 40 hits,
+    # require 32.
+    soil = replace(get_soil("lete-sand"), wong_k0=1e6, wong_kuA=5e9)
+    hits = {"k_0": 0, "k_uA": 0}
+    for seed in range(40):
+        fit = fit_wong(read_plate_tests(synthetic_plate_tests(soil, noise=0.03, seed=seed,
+                                                              unload_at=(0.02, 0.035))))
+        for key, truth in (("k_0", 1e6), ("k_uA", 5e9)):
+            low, high = fit.interval(key)
+            hits[key] += low <= truth <= high
+    assert min(hits.values()) >= 32, hits

@@ -18,14 +18,14 @@ Fits (each returns values, standard errors from the Jacobian, R^2 and RMSE): Ber
 Section 1) and by nonlinear least squares on all loading readings, in log pressure (readings
 carry relative errors); Upadhyaya (Eq. 3); Reece (Eq. 4) from Upadhyaya's constants by Eq. (5)
 given cohesion and unit weight; Wong's unloading moduli (Eq. 8) from the unloading branches,
-with ``k_0, k_uA >= 0`` so that ``k_A > 0``.
+with ``k_0, k_uA >= 0`` so that ``k_A > 0`` (standard errors by bootstrap).
 """
 
 from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
-from scipy.optimize import least_squares, lsq_linear
+from scipy.optimize import least_squares, nnls
 
 from .errors import SoftfallInputError
 from .pressure_sinkage import bekker_pressure, upadhyaya_pressure, wong_unloading_modulus
@@ -245,29 +245,39 @@ def fit_reece(table, cohesion: float, unit_weight: float) -> Fit:
                upadhyaya.r_squared, upadhyaya.rmse)
 
 
-def fit_wong(table) -> Fit:
+def fit_wong(table, resamples: int = 400, seed: int = 0) -> Fit:
     """Eq. (8) from the unloading branches: each branch's slope ``k_A`` (p against z, Eq. 7) at
-    its starting sinkage ``z_A``, then ``k_A = k_0 + k_uA z_A`` with ``k_0, k_uA >= 0``."""
+    its starting sinkage ``z_A``, then ``k_A = k_0 + k_uA z_A`` with ``k_0, k_uA >= 0``.
+
+    Standard errors by bootstrap over the readings of each branch (`resamples` draws): with a
+    few branches the residual of the line through them says little about the slopes' noise.
+    """
     unloading = table[(table["branch"] == "unloading") & (table["pressure"] > 0)]
     loading = table[table["branch"] == "loading"]
-    points = []
+    branches = []
     for (b, cycle), group in unloading.groupby(["b", "cycle"]):
         reached = loading[(loading["b"] == b) & (loading["cycle"] <= cycle)]["sinkage"]
         if len(group) >= 2 and len(reached):  # z_A: the deepest loading before this branch
-            slope = np.polyfit(group["sinkage"], group["pressure"], 1)[0]
-            points.append((reached.max(), slope))
-    if len(points) < 2 or len({round(z, 12) for z, _ in points}) < 2:
+            branches.append((reached.max(), group["sinkage"].to_numpy(),
+                             group["pressure"].to_numpy()))
+    if len(branches) < 2 or len({round(z, 12) for z, _, _ in branches}) < 2:
         raise SoftfallInputError("model 'wong' needs two or more unloading branches starting at "
                                  "different sinkages (rows with branch = 'unloading')")
-    z_a, k_a = np.array(points).T
+    z_a = np.array([z for z, _, _ in branches])
     design = np.column_stack([np.ones_like(z_a), z_a])
-    result = lsq_linear(design, k_a, bounds=([0.0, 0.0], [np.inf, np.inf]))
-    residual = k_a - design @ result.x
-    variance = residual @ residual / max(len(k_a) - 2, 1)
-    covariance = np.linalg.pinv(design.T @ design) * variance
-    errors = np.sqrt(np.diag(covariance))
-    r2, rmse = _quality(design @ result.x, k_a)
-    return Fit("wong", {"k_0": result.x[0], "k_uA": result.x[1]},
+
+    def solve(pick):  # non-negative least squares keeps k_0, k_uA >= 0
+        slopes = np.array([np.polyfit(z[index], p[index], 1)[0]
+                           for (_, z, p), index in zip(branches, pick, strict=True)])
+        return nnls(design, slopes)[0], slopes
+
+    values, slopes = solve([np.arange(len(z)) for _, z, _ in branches])
+    rng = np.random.default_rng(seed)
+    draws = np.array([solve([rng.integers(0, len(z), len(z)) for _, z, _ in branches])[0]
+                      for _ in range(resamples)])
+    errors = draws.std(axis=0, ddof=1)
+    r2, rmse = _quality(design @ values, slopes)
+    return Fit("wong", {"k_0": values[0], "k_uA": values[1]},
                {"k_0": errors[0], "k_uA": errors[1]}, {"k_0": "N/m^3", "k_uA": "N/m^4"}, r2,
                rmse, rmse_unit="Pa/m")
 
