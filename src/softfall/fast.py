@@ -193,19 +193,20 @@ def _load(y, p):
 
 
 @njit(cache=True, error_model="numpy")
-def _stage_force(y, p, mode, surface, soil, line, nodes, weights):
-    """Soil force on the wheel in a sinkage (virgin curve) or elastic (Wong's line) stage."""
+def _stage_force(y, p, mode, surface, pressure_coefficient, k_z, line, nodes, weights):
+    """Soil force on the wheel in a sinkage (virgin curve) or elastic (Wong's line) stage.
+    (Scalars rather than the soil's tuple: numba passes the mixed tuple at ~100 ns a call.)"""
     if mode == SINKAGE:
-        return _force(int(p[23]), y[1] - surface, p[5], p[6], p[8], soil[5], soil[6], nodes,
-                      weights)
+        return _force(int(p[23]), y[1] - surface, p[5], p[6], p[8], pressure_coefficient, k_z,
+                      nodes, weights)
     return max(0.0, line[1] - line[2] * (line[0] - y[1]))
 
 
 @njit(cache=True, error_model="numpy")
-def _rhs(y, p, mode, surface, soil, line, nodes, weights, out):
+def _rhs(y, p, mode, surface, pressure_coefficient, k_z, line, nodes, weights, out):
     """Eqs. (25-27) with the stage's soil force, and the rates of soil and damper work."""
     suspension = p[2] * (y[0] - y[1]) + p[3] * (y[2] - y[3])
-    force = _stage_force(y, p, mode, surface, soil, line, nodes, weights)
+    force = _stage_force(y, p, mode, surface, pressure_coefficient, k_z, line, nodes, weights)
     out[0], out[1] = y[2], y[3]
     out[2] = p[4] - suspension / p[0]
     out[3] = p[4] + (suspension - force) / p[1]
@@ -216,7 +217,8 @@ def _rhs(y, p, mode, surface, soil, line, nodes, weights, out):
 
 
 @njit(cache=True, error_model="numpy")
-def _dense_rows(y, y_new, h, stages, p, stage, surface, soil, line, nodes, weights, trial, rcont):
+def _dense_rows(y, y_new, h, stages, p, stage, surface, pressure_coefficient, k_z, line, nodes,
+                weights, trial, rcont):
     """The three extra stages of DOP853 and its 7 interpolation rows, for the step y -> y_new."""
     for s in range(STAGES + 1, EXTENDED):
         for i in range(6):
@@ -224,7 +226,7 @@ def _dense_rows(y, y_new, h, stages, p, stage, surface, soil, line, nodes, weigh
             for j in range(s):
                 acc += _A[s, j] * stages[j, i]
             trial[i] = y[i] + h * acc
-        _rhs(trial, p, stage, surface, soil, line, nodes, weights, stages[s])
+        _rhs(trial, p, stage, surface, pressure_coefficient, k_z, line, nodes, weights, stages[s])
     for i in range(6):
         delta = y_new[i] - y[i]
         rcont[0, i] = delta
@@ -419,7 +421,7 @@ def simulate_case(p, nodes, weights, falls, samples):
                     termination = 2
                     break
             h = min(h_last, max_step)
-            force = _rhs(y, p, stage, surface, soil, line, nodes, weights,
+            force = _rhs(y, p, stage, surface, soil[5], soil[6], line, nodes, weights,
                          stages[0])
             fired = -1
             first_step = True
@@ -433,14 +435,14 @@ def simulate_case(p, nodes, weights, falls, samples):
                         for j in range(s):
                             acc += _A[s, j] * stages[j, i]
                         trial[i] = y[i] + h * acc
-                    _rhs(trial, p, stage, surface, soil, line, nodes, weights,
+                    _rhs(trial, p, stage, surface, soil[5], soil[6], line, nodes, weights,
                          stages[s])
                 for i in range(6):
                     acc = 0.0
                     for j in range(STAGES):
                         acc += _B[j] * stages[j, i]
                     y_new[i] = y[i] + h * acc
-                _rhs(y_new, p, stage, surface, soil, line, nodes, weights,
+                _rhs(y_new, p, stage, surface, soil[5], soil[6], line, nodes, weights,
                      stages[STAGES])
                 err5, err3 = 0.0, 0.0  # scipy's DOP853 error norm
                 for i in range(6):
@@ -486,8 +488,8 @@ def simulate_case(p, nodes, weights, falls, samples):
                     if not crossed:
                         continue
                     if not dense_ready:
-                        _dense_rows(y, y_new, h, stages, p, stage, surface, soil, line, nodes,
-                                    weights, trial, rcont)
+                        _dense_rows(y, y_new, h, stages, p, stage, surface, soil[5], soil[6],
+                                    line, nodes, weights, trial, rcont)
                         dense_ready = True
                     root = _root(0, 0.0, 1.0, g0, g1, y, h, rcont, p, kind, level, x_eq, rest,
                                  probe, 1e-15)
@@ -508,9 +510,11 @@ def simulate_case(p, nodes, weights, falls, samples):
                     t_new = t + h
                     fired = -1
                 if fired >= 0:  # f at the event's state; else FSAL: the last stage is f(y_new)
-                    force = _rhs(y_new, p, stage, surface, soil, line, nodes, weights, f_new)
+                    force = _rhs(y_new, p, stage, surface, soil[5], soil[6], line, nodes, weights,
+                                 f_new)
                 else:
-                    force = _stage_force(y_new, p, stage, surface, soil, line, nodes, weights)
+                    force = _stage_force(y_new, p, stage, surface, soil[5], soil[6], line, nodes,
+                                         weights)
                     for i in range(6):
                         f_new[i] = stages[STAGES, i]
                 t = t_new
