@@ -829,12 +829,11 @@ def warning_messages(flags: int) -> list[str]:
 
 def raise_for(error: int, scenario) -> None:
     """Raise the clear error a run's error code stands for."""
-    from .errors import SinkageBeyondRadiusError, SoftfallInputError
+    from .errors import SoftfallInputError
+    from .wheel_force import beyond_radius
 
     if error == 1:
-        raise SinkageBeyondRadiusError(
-            f"sinkage reached the wheel radius {scenario.wheel.radius:g} m: no force law of the "
-            "model holds there (MODEL.md); use a larger wheel, a stiffer soil or a lower drop")
+        raise beyond_radius(scenario.wheel.radius, scenario.wheel.radius)
     if error == 2:
         raise SoftfallInputError(
             "contact half-angle passes 45 deg, where the triangular laws stop holding, and "

@@ -32,6 +32,7 @@ from .wheel_force import (
     FORCE_LAWS,
     TRIANGULAR_LAWS,
     TRIANGULAR_VALID_ANGLE,
+    beyond_radius,
     contact_half_angle,
     wong_unloading_line,
 )
@@ -254,7 +255,7 @@ class _ReferenceRun:
             return None
         depth = y[1] - self.surface
         if fired == 1:
-            self.law(depth * (1 + 1e-12), self.fall_soil.contact)  # raises the clear error
+            raise beyond_radius(depth, self.radius)
         y[3] = 0.0
         fall = self.falls[-1]
         if depth >= fall["sinkage_max"]:

@@ -85,13 +85,16 @@ def contact_from_bekker(radius, width, n, k_c, k_phi, m=0.0):
     )
 
 
+def beyond_radius(sinkage, radius) -> SinkageBeyondRadiusError:
+    """The clear error for a sinkage [m] that reached the wheel's radius [m]."""
+    return SinkageBeyondRadiusError(
+        f"sinkage {sinkage:.6g} m reaches or exceeds the wheel radius {radius:.6g} m: no force law "
+        "of the model holds there (MODEL.md); use a larger wheel, a stiffer soil or a lower drop")
+
+
 def _check_within_radius(sinkage, radius):
     if np.any(np.asarray(sinkage) > radius):
-        raise SinkageBeyondRadiusError(
-            f"sinkage {np.max(sinkage):.6g} m exceeds the wheel radius {radius:.6g} m: no force "
-            "law of the model holds there (MODEL.md); use a larger wheel, a stiffer soil or a "
-            "lower drop"
-        )
+        raise beyond_radius(float(np.max(sinkage)), radius)
 
 
 def normal_force_triangular(sinkage, contact: Contact):
