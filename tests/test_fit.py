@@ -137,3 +137,11 @@ def test_wong_bootstrap_intervals_cover_the_truth():
             low, high = fit.interval(key)
             hits[key] += low <= truth <= high
     assert min(hits.values()) >= 32, hits
+
+
+def test_fit_all_without_cohesion_skips_reece_and_says_so(tmp_path):
+    result = CliRunner().invoke(main, ["fit", str(EXAMPLES / "bevameter.csv"), "--model", "all",
+                                       "--out", str(tmp_path / "fit")])
+    assert result.exit_code == 0, result.output
+    assert "Reece's form skipped" in result.output
+    assert "wong_k0" in (tmp_path / "fit" / "soil.toml").read_text()

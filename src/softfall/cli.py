@@ -180,6 +180,14 @@ def fit(data, model, out_dir, cohesion, unit_weight, force):
                                      "(use --force)")
     table = fitting.read_plate_tests(data)
     models = fitting.MODELS if model == "all" else (model,)
+    if model == "all" and not (cohesion > 0 and unit_weight > 0):
+        models = tuple(m for m in models if m != "reece")
+        errors.print("[yellow]note:[/] Reece's form skipped: it needs --cohesion and "
+                     "--unit-weight", highlight=False)
+    if model == "all" and not (table["branch"] == "unloading").any():
+        models = tuple(m for m in models if m != "wong")
+        errors.print("[yellow]note:[/] Wong's moduli skipped: the data have no unloading "
+                     "branches", highlight=False)
     fits = fitting.fit_all(table, models, cohesion, unit_weight)
     summary = pd.concat([f.table() for f in fits.values()], ignore_index=True)
     shown = Table(title=f"fits to {data}", title_justify="left")
