@@ -43,14 +43,12 @@ FALL_FIELDS = (
     "dwell_start", "dwell_end", "liftoff_time", "flight_apex", "flight_apex_time", "rut_depth",
     "k_z", "unit_weight", "cohesion", "density", "k_c", "k_phi",
 )
-F = {name: index for index, name in enumerate(FALL_FIELDS)}
 
 #: Columns of the recorded samples.
 SAMPLE_FIELDS = ("time", "z_s", "z_us", "v_s", "v_us", "soil_force", "sinkage", "stage",
                  "fall", "soil_work", "damper_work", "impact")
 
 TERMINATIONS = ("t_end", "max_falls", "rest")
-ERRORS = ("", "sinkage beyond the wheel radius", "contact half-angle past 45 degrees")
 #: Warning flags (bits).
 WIDE_CONTACT, EXTRAPOLATED, LINE_RAISED = 1, 2, 4
 
@@ -778,11 +776,11 @@ def simulate_batch(parameters, nodes, weights, falls, summary):
 
 def quadrature(n: float, law: str):
     """Gauss-Jacobi nodes and weights for the arc law (zeros of length 1 for the others)."""
-    from .wheel_force import ARC_QUADRATURE_NODES, _jacobi_rule
+    from .wheel_force import ARC_QUADRATURE_NODES, jacobi_rule
 
     if law != "bekker-arc":
         return np.zeros(ARC_QUADRATURE_NODES), np.zeros(ARC_QUADRATURE_NODES)
-    return _jacobi_rule(float(n), ARC_QUADRATURE_NODES)
+    return jacobi_rule(float(n), ARC_QUADRATURE_NODES)
 
 
 def parameters_of(scenario) -> np.ndarray:
@@ -811,20 +809,24 @@ def parameters_of(scenario) -> np.ndarray:
     return np.array([values[name] for name in PARAMETERS], dtype=float)
 
 
-def warning_messages(flags: int) -> list[str]:
-    """The warnings a run's flags stand for (the reference engine words them per fall)."""
-    messages = []
-    if flags & WIDE_CONTACT:
-        messages.append("contact half-angle passes 45 deg, where the triangular laws stop "
-                        "holding; 'bekker-arc' holds to the wheel's radius")
-    if flags & EXTRAPOLATED:
-        messages.append(f"density outside {DENSITY_LOW:g}-{DENSITY_HIGH:g} kg/m^3, the range "
-                        "taken for the density law (Eqs. 13-14): its moduli are an extrapolation")
-    if flags & LINE_RAISED:
-        messages.append("Wong's k_A = k_0 + k_uA z_A is too soft at small sinkage for the "
-                        "wheel's unloading line to stay under the virgin curve; its slope was "
-                        "raised to the least that does (no energy is created)")
-    return messages
+def _warnings_of(flags: int):
+    """(message, category) of each warning a run's flags stand for (the reference engine words
+    them per fall)."""
+    from .errors import ContactAngleWarning, ExtrapolationWarning, UnloadingLineWarning
+
+    table = (
+        (WIDE_CONTACT, ContactAngleWarning,
+         "contact half-angle passes 45 deg, where the triangular laws stop holding; "
+         "'bekker-arc' holds to the wheel's radius"),
+        (EXTRAPOLATED, ExtrapolationWarning,
+         f"density outside {DENSITY_LOW:g}-{DENSITY_HIGH:g} kg/m^3, the range taken for the "
+         "density law (Eqs. 13-14): its moduli are an extrapolation"),
+        (LINE_RAISED, UnloadingLineWarning,
+         "Wong's k_A = k_0 + k_uA z_A is too soft at small sinkage for the wheel's unloading "
+         "line to stay under the virgin curve; its slope was raised to the least that does "
+         "(no energy is created)"),
+    )
+    return [(message, category) for flag, category, message in table if flags & flag]
 
 
 def raise_for(error: int, scenario) -> None:
@@ -846,7 +848,7 @@ def simulate_fast(scenario, samples: int = 4096):
 
     import pandas as pd
 
-    from .errors import ContactAngleWarning, ExtrapolationWarning, UnloadingLineWarning
+    from .results import STAGES as STAGES_BY_CODE
     from .results import build_result
 
     row = parameters_of(scenario)
@@ -860,24 +862,21 @@ def simulate_fast(scenario, samples: int = 4096):
             break
         samples = needed + 16
     raise_for(error, scenario)
-    messages = warning_messages(flags)
-    for flag, message, category in zip(
-            (WIDE_CONTACT, EXTRAPOLATED, LINE_RAISED), warning_messages(7),
-            (ContactAngleWarning, ExtrapolationWarning, UnloadingLineWarning), strict=True):
-        if flags & flag:
-            warnings.warn(message, category, stacklevel=3)
-    first = np.array([[0.0, 0.0, 0.0, *[scenario.touch_speed] * 2, 0.0, 0.0, SINKAGE, 1, 0.0,
-                       0.0, 0.0]])
-    first[0, 1:5] = 0.0, 0.0, scenario.touch_speed, scenario.touch_speed
+    found = _warnings_of(flags)
+    for message, category in found:
+        warnings.warn(message, category, stacklevel=3)
+    first = np.zeros((1, len(SAMPLE_FIELDS)))  # the state at first contact
+    first[0, 3:5] = scenario.touch_speed
+    first[0, 7:9] = SINKAGE, 1
     data = np.vstack([first, buffer[:recorded]])
     series = pd.DataFrame({
         "time [s]": data[:, 0], "z_s [m]": data[:, 1], "z_us [m]": data[:, 2],
         "v_s [m/s]": data[:, 3], "v_us [m/s]": data[:, 4], "soil_force [N]": data[:, 5],
         "sinkage [m]": data[:, 6],
-        "stage": pd.Series(data[:, 7].astype(int)).map(
-            {SINKAGE: "sinkage", DWELL: "dwell", PULL_OUT: "pull-out", ELASTIC: "elastic"}),
+        "stage": pd.Series(data[:, 7].astype(int)).map(STAGES_BY_CODE),
         "fall": data[:, 8].astype(int), "soil_work [J]": data[:, 9],
         "damper_work [J]": data[:, 10], "impact": data[:, 11],
     })
     table = pd.DataFrame(falls[:count], columns=list(FALL_FIELDS))
-    return build_result(scenario, series, table, TERMINATIONS[termination], messages)
+    return build_result(scenario, series, table, TERMINATIONS[termination],
+                        [message for message, _ in found])

@@ -12,7 +12,7 @@ import base64
 import html
 import io
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -55,8 +55,6 @@ class Claim:
 
 
 def with_options(scenario: Scenario, **options) -> Scenario:
-    from dataclasses import replace
-
     return replace(scenario, options=replace(scenario.options, **options))
 
 
@@ -256,8 +254,6 @@ def case_comparison(constant, changing) -> pd.DataFrame:
 
 def sensitivity_grid(scenario: Scenario, heights, gravities, advance) -> pd.DataFrame:
     """The main conclusion's metric over drop height and gravity, for both soil-change laws."""
-    from dataclasses import replace
-
     rows = []
     for gravity in gravities:
         for height in heights:
@@ -372,7 +368,6 @@ def build_report(scenario_path, out_dir, *, force=False, heights=GRID_HEIGHTS,
 
     changing = simulate_quietly(scenario)
     constant = simulate_quietly(with_options(scenario, soil_change="none"))
-    from dataclasses import replace
     linear = simulate_quietly(replace(scenario, soil=replace(scenario.soil, n=0.5)))
     advance("paper cases")
     claims = check_claims(scenario, constant, changing, linear)
@@ -389,7 +384,7 @@ def build_report(scenario_path, out_dir, *, force=False, heights=GRID_HEIGHTS,
         figures["fig03_unloading_stiffness"] = plots.unloading_stiffness(
             soil.wong_k0, soil.wong_kuA, 2 * deepest, note)
         figures["fig04_loading_cycle"] = plots.loading_cycle(
-            replace(soil, wong_k0=soil.wong_k0, wong_kuA=soil.wong_kuA), PLATE_WIDTH,
+            soil, PLATE_WIDTH,
             [0.5 * deepest, 0.0, deepest, 0.0, 1.5 * deepest], note)
     figures["fig06_density_law"] = plots.density_law(soil.n)
     figures["fig08_k_z"] = plots.k_z_per_fall({"constant": constant, "changing": changing},

@@ -17,6 +17,10 @@ import pandas as pd
 from .errors import SoftfallInputError
 from .units import split_key
 
+#: Stage codes of the engines and their names in the time series (MODEL.md, the three stages,
+#: and Wong's elastic line).
+STAGES = {1: "sinkage", 2: "dwell", 3: "pull-out", 4: "elastic"}
+
 FALL_COLUMNS = {
     "fall": "fall",
     "touch_time": "touch_time [s]",
@@ -83,7 +87,7 @@ class SimulationResult:
                 values = frame[column].to_numpy()
                 attrs = {"units": unit} if unit else {}
                 if name == "stage":
-                    codes = {v: i for i, v in enumerate(dict.fromkeys(STAGE_ORDER))}
+                    codes = {name: code for code, name in STAGES.items()}
                     values = np.array([codes[v] for v in values], dtype=np.int8)
                     attrs = {"flag_values": list(codes.values()),
                              "flag_meanings": " ".join(codes)}
@@ -137,7 +141,6 @@ def write_atomically(target: Path, write) -> None:
         raise
 
 
-STAGE_ORDER = ("sinkage", "dwell", "pull-out", "elastic")
 
 
 def energy_audit(scenario, series: pd.DataFrame, impact_loss) -> tuple[pd.DataFrame, float]:

@@ -25,7 +25,7 @@ from .errors import (
     SoftfallInputError,
     UnloadingLineWarning,
 )
-from .results import SimulationResult, build_result
+from .results import STAGES, SimulationResult, build_result
 from .scenario import Scenario
 from .soil_change import DENSITY_LAW_RANGE, soil_of_fall
 from .wheel_force import (
@@ -39,7 +39,6 @@ from .wheel_force import (
 
 #: Stage codes in the time series.
 SINKAGE, DWELL, PULL_OUT, ELASTIC = 1, 2, 3, 4
-STAGES = {SINKAGE: "sinkage", DWELL: "dwell", PULL_OUT: "pull-out", ELASTIC: "elastic"}
 
 #: The wheel lifts off when the load it puts on the soil falls below -LOAD_TOLERANCE times the
 #: rover's weight: a load within rounding of zero is no pull-out (it would hop by nothing).

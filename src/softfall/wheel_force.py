@@ -118,7 +118,8 @@ def normal_force_triangular_exact(sinkage, contact: Contact):
 
 
 @lru_cache(maxsize=64)
-def _jacobi_rule(n: float, nodes: int):
+def jacobi_rule(n: float, nodes: int):
+    """Gauss-Jacobi nodes and weights for the weight (1-x)^n on [-1, 1] (cached by n)."""
     return roots_jacobi(nodes, n, 0.0)
 
 
@@ -135,7 +136,7 @@ def normal_force_bekker_arc(sinkage, contact: Contact, nodes: int = ARC_QUADRATU
     _check_within_radius(sinkage, contact.radius)
     sinkage = np.asarray(sinkage, dtype=float)
     n, r = contact.n, contact.radius
-    x, w = _jacobi_rule(float(n), nodes)
+    x, w = jacobi_rule(float(n), nodes)
     theta_1 = contact_half_angle(sinkage, r)[..., None]
     u = 0.5 * (1.0 + x)
     # cos(theta_1 u) - cos(theta_1) = 2 sin(theta_1 (1+u)/2) sin(theta_1 (1-u)/2), and
