@@ -101,7 +101,7 @@ def _soil_of_fall(p, fall):
             extrapolated)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _force(law, s, radius, width, n, pressure_coefficient, k_z, nodes, weights):
     """Soil force [N] at sinkage s [m] by law 0 (Eq. 24), 1 (Eq. 17) or 2 (the arc)."""
     if s <= 0.0:
@@ -190,7 +190,7 @@ def _load(y, p):
     return p[1] * p[4] + p[2] * (y[0] - y[1]) + p[3] * (y[2] - y[3])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _stage_force(y, p, mode, surface, pressure_coefficient, k_z, line, nodes, weights):
     """Soil force on the wheel in a sinkage (virgin curve) or elastic (Wong's line) stage.
     (Scalars rather than the soil's tuple: numba passes the mixed tuple at ~100 ns a call.)"""
@@ -200,17 +200,17 @@ def _stage_force(y, p, mode, surface, pressure_coefficient, k_z, line, nodes, we
     return max(0.0, line[1] - line[2] * (line[0] - y[1]))
 
 
-@njit(cache=True, error_model="numpy")
-def _rhs(y, p, mode, surface, pressure_coefficient, k_z, line, nodes, weights, out):
+@njit(cache=True, error_model="numpy", inline="always")
+def _rhs(y, p, mode, surface, pressure_coefficient, k_z, line, nodes, weights, out, row):
     """Eqs. (25-27) with the stage's soil force, and the rates of soil and damper work."""
     suspension = p[2] * (y[0] - y[1]) + p[3] * (y[2] - y[3])
     force = _stage_force(y, p, mode, surface, pressure_coefficient, k_z, line, nodes, weights)
-    out[0], out[1] = y[2], y[3]
-    out[2] = p[4] - suspension / p[0]
-    out[3] = p[4] + (suspension - force) / p[1]
-    out[4] = force * y[3]
+    out[row, 0], out[row, 1] = y[2], y[3]
+    out[row, 2] = p[4] - suspension / p[0]
+    out[row, 3] = p[4] + (suspension - force) / p[1]
+    out[row, 4] = force * y[3]
     relative = y[2] - y[3]
-    out[5] = p[3] * relative * relative
+    out[row, 5] = p[3] * relative * relative
     return force
 
 
@@ -224,7 +224,7 @@ def _dense_rows(y, y_new, h, stages, p, stage, surface, pressure_coefficient, k_
             for j in range(s):
                 acc += _A[s, j] * stages[j, i]
             trial[i] = y[i] + h * acc
-        _rhs(trial, p, stage, surface, pressure_coefficient, k_z, line, nodes, weights, stages[s])
+        _rhs(trial, p, stage, surface, pressure_coefficient, k_z, line, nodes, weights, stages, s)
     for i in range(6):
         delta = y_new[i] - y[i]
         rcont[0, i] = delta
@@ -392,7 +392,6 @@ def simulate_case(p, nodes, weights, falls, samples):
     h_last = max_step * 1e-2  # first step of a stage: the last accepted one, else small
     stages = np.empty((EXTENDED, 6))
     rcont = np.empty((7, 6))
-    f_new = np.empty(6)
     y_new = np.empty(6)
     probe = np.empty(6)
 
@@ -419,10 +418,16 @@ def simulate_case(p, nodes, weights, falls, samples):
                     termination = 2
                     break
             h = min(h_last, max_step)
+            if stage == SINKAGE and y[1] <= surface and y[3] > 0.0:
+                # touch-down: F ~ k_z s^q (q = n + 1/2) is not smooth at s = 0; a first step
+                # whose soil impulse, k_z v^q h^(q+1) / (q+1), is rtol of the wheel's momentum
+                q = n + 0.5
+                h = min(h, (rtol * m_us * (q + 1.0) / (soil[6] * y[3] ** (q - 1.0)))
+                        ** (1.0 / (q + 1.0)))
             force = _rhs(y, p, stage, surface, soil[5], soil[6], line, nodes, weights,
-                         stages[0])
+                         stages, 0)
             fired = -1
-            first_step = True
+            first_step, rejected = True, False
             while True:
                 if t >= t_end:
                     break
@@ -434,14 +439,14 @@ def simulate_case(p, nodes, weights, falls, samples):
                             acc += _A[s, j] * stages[j, i]
                         trial[i] = y[i] + h * acc
                     _rhs(trial, p, stage, surface, soil[5], soil[6], line, nodes, weights,
-                         stages[s])
+                         stages, s)
                 for i in range(6):
                     acc = 0.0
                     for j in range(STAGES):
                         acc += _B[j] * stages[j, i]
                     y_new[i] = y[i] + h * acc
                 _rhs(y_new, p, stage, surface, soil[5], soil[6], line, nodes, weights,
-                     stages[STAGES])
+                     stages, STAGES)
                 err5, err3 = 0.0, 0.0  # scipy's DOP853 error norm
                 for i in range(6):
                     acc5, acc3 = 0.0, 0.0
@@ -456,6 +461,7 @@ def simulate_case(p, nodes, weights, falls, samples):
                     err = h * err5 / math.sqrt((err5 + 0.01 * err3) * 6.0)
                 if not err <= 1.0:
                     h *= max(0.2, 0.9 * err ** -0.125) if err == err else 0.2
+                    rejected = True
                     continue
                 dense_ready = False
                 # events of the step: (kind, level, direction); earliest root wins
@@ -509,16 +515,14 @@ def simulate_case(p, nodes, weights, falls, samples):
                     fired = -1
                 if fired >= 0:  # f at the event's state; else FSAL: the last stage is f(y_new)
                     force = _rhs(y_new, p, stage, surface, soil[5], soil[6], line, nodes, weights,
-                                 f_new)
+                                 stages, STAGES)
                 else:
                     force = _stage_force(y_new, p, stage, surface, soil[5], soil[6], line, nodes,
                                          weights)
-                    for i in range(6):
-                        f_new[i] = stages[STAGES, i]
                 t = t_new
                 for i in range(6):
                     y[i] = y_new[i]
-                    stages[0, i] = f_new[i]
+                    stages[0, i] = stages[STAGES, i]
                 n_samples = _sample(t, y, force, max(y[1] - surface, 0.0), stage, count, impact,
                                     p, e0, audit, samples, n_samples)
                 needed += 1
@@ -526,7 +530,10 @@ def simulate_case(p, nodes, weights, falls, samples):
                     break
                 first_step = False
                 h_last = h
-                h *= 10.0 if err == 0.0 else min(10.0, 0.9 * err ** -0.125)
+                # scipy's rule: no growth right after a rejected step
+                h *= min(1.0 if rejected else 10.0,
+                         10.0 if err == 0.0 else 0.9 * err ** -0.125)
+                rejected = False
             if fired < 0:
                 break  # t_end
             if stage == SINKAGE:
