@@ -59,17 +59,25 @@ DENSITY_LOW, DENSITY_HIGH = 1500.0, 1800.0
 STEP_FRACTION = 1.0 / 20.0
 LOAD_TOLERANCE = 1e-9  # as the reference engine's
 
+#: Compiled once, cached on disk. The force law and the right-hand side are inlined where they
+#: are called: as calls, each passed array costs an atomic reference-count update, which took
+#: about half the run time (and contended between threads in a batch).
+COMPILED = dict(cache=True, error_model="numpy")
+
 # Dormand-Prince 8(5,3), the method of the reference engine (scipy's DOP853): its coefficient
 # tables are taken from scipy as data, so that both engines integrate with the same method.
 _A, _B = _dop853.A, _dop853.B
 _E3, _E5, _D = _dop853.E3, _dop853.E5, _dop853.D
 STAGES, EXTENDED = _dop853.N_STAGES, _dop853.N_STAGES_EXTENDED
+#: The state is (z_s, z_us, v_s, v_us, soil work, damper work); the rates depend on the first
+#: four only, so the inner stages of a step are formed for those.
+DYNAMIC = 4
 
 
 # --- soil and force (the same equations as pressure_sinkage, soil_change, wheel_force) -------
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**COMPILED)
 def _soil_of_fall(p, fall):
     """(density, unit weight, cohesion, k_c, k_phi, K, k_z, extrapolated) of a fall: Eqs.
     (9-14, 30-31) and (22-23), as :func:`softfall.soil_change.soil_of_fall`."""
@@ -101,13 +109,13 @@ def _soil_of_fall(p, fall):
             extrapolated)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(**COMPILED, inline="always")
 def _force(law, s, radius, width, n, pressure_coefficient, k_z, nodes, weights):
     """Soil force [N] at sinkage s [m] by law 0 (Eq. 24), 1 (Eq. 17) or 2 (the arc)."""
     if s <= 0.0:
         return 0.0
     if law == 0:
-        return k_z * s ** (n + 0.5)
+        return k_z * math.exp((n + 0.5) * math.log(s))  # s^(n+1/2); exp-log is cheaper than pow
     theta_1 = math.acos(1.0 - min(s, radius) / radius)  # past r the run stops at the event
     if law == 1:
         return 2.0 * width * pressure_coefficient * s ** n * s / theta_1
@@ -125,7 +133,7 @@ def _force(law, s, radius, width, n, pressure_coefficient, k_z, nodes, weights):
 # --- closed forms ----------------------------------------------------------------------------
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**COMPILED)
 def _oscillator(t, x0, w0, alpha, omega_squared):
     """Damped oscillator x'' + 2 alpha x' + omega^2 x = 0 from (x0, w0): (x, x') at t.
 
@@ -150,7 +158,7 @@ def _oscillator(t, x0, w0, alpha, omega_squared):
             decay * (w0 * c - (alpha * w0 + omega_squared * x0) * s))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**COMPILED)
 def _flight_state(t, y0, p, out):
     """Both masses airborne: the centre of mass falls freely, the relative motion of the
     suspension is a damped oscillator (Eqs. 25-26 with F = 0); damper work from its energy."""
@@ -169,7 +177,7 @@ def _flight_state(t, y0, p, out):
     out[5] = y0[5] + 0.5 * (reduced * (w0 * w0 - w * w) + k_s * (x0 * x0 - x * x))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**COMPILED)
 def _dwell_state(t, y0, p, out):
     """Wheel held at rest: the sprung mass oscillates about its equilibrium on the spring."""
     m_s, k_s, c_s, g = p[0], p[2], p[3], p[4]
@@ -184,13 +192,13 @@ def _dwell_state(t, y0, p, out):
 # --- the run ---------------------------------------------------------------------------------
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**COMPILED)
 def _load(y, p):
     """Load the wheel puts on the soil, L = m_us g + k_s (z_s - z_us) + c_s (v_s - v_us)."""
     return p[1] * p[4] + p[2] * (y[0] - y[1]) + p[3] * (y[2] - y[3])
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(**COMPILED, inline="always")
 def _stage_force(y, p, mode, surface, pressure_coefficient, k_z, line, nodes, weights):
     """Soil force on the wheel in a sinkage (virgin curve) or elastic (Wong's line) stage.
     (Scalars rather than the soil's tuple: numba passes the mixed tuple at ~100 ns a call.)"""
@@ -200,7 +208,7 @@ def _stage_force(y, p, mode, surface, pressure_coefficient, k_z, line, nodes, we
     return max(0.0, line[1] - line[2] * (line[0] - y[1]))
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(**COMPILED, inline="always")
 def _rhs(y, p, mode, surface, pressure_coefficient, k_z, line, nodes, weights, out, row):
     """Eqs. (25-27) with the stage's soil force, and the rates of soil and damper work."""
     suspension = p[2] * (y[0] - y[1]) + p[3] * (y[2] - y[3])
@@ -214,12 +222,12 @@ def _rhs(y, p, mode, surface, pressure_coefficient, k_z, line, nodes, weights, o
     return force
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**COMPILED)
 def _dense_rows(y, y_new, h, stages, p, stage, surface, pressure_coefficient, k_z, line, nodes,
                 weights, trial, rcont):
     """The three extra stages of DOP853 and its 7 interpolation rows, for the step y -> y_new."""
     for s in range(STAGES + 1, EXTENDED):
-        for i in range(6):
+        for i in range(DYNAMIC):
             acc = 0.0
             for j in range(s):
                 acc += _A[s, j] * stages[j, i]
@@ -237,7 +245,7 @@ def _dense_rows(y, y_new, h, stages, p, stage, surface, pressure_coefficient, k_
             rcont[3 + k, i] = h * acc
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**COMPILED)
 def _dense(theta, h, y0, rcont, out):
     """DOP853's dense output at ``t0 + theta h`` from its 7 interpolation rows `rcont`."""
     for i in range(6):
@@ -248,7 +256,7 @@ def _dense(theta, h, y0, rcont, out):
         out[i] = y0[i] + value
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**COMPILED)
 def _event_value(kind, y, p, level, x_eq, rest):
     """Event functions of the stages, as signed distances to the boundary."""
     if kind == 0:  # wheel velocity (max sinkage, apex)
@@ -271,7 +279,7 @@ def _event_value(kind, y, p, level, x_eq, rest):
     return rest[2] - energy
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**COMPILED)
 def _state_at(mode, x, y0, h, rcont, p, out):
     """State at `x`: dense output at theta = x of a step h (mode 0), or x seconds into a dwell
     (mode 1) or a flight (mode 2) from y0."""
@@ -283,7 +291,7 @@ def _state_at(mode, x, y0, h, rcont, p, out):
         _flight_state(x, y0, p, out)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**COMPILED)
 def _root(mode, lo, hi, g_lo, g_hi, y0, h, rcont, p, kind, level, x_eq, rest, probe,
           tolerance):
     """Illinois method for the event (kind, level) between lo and hi, where it changes sign.
@@ -313,7 +321,7 @@ def _root(mode, lo, hi, g_lo, g_hi, y0, h, rcont, p, kind, level, x_eq, rest, pr
     return hi
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**COMPILED)
 def _sample(t, y, force, sinkage, stage, fall, impact, p, e0, audit, samples, n_samples):
     """Audit the energy at one sample (MODEL.md) and record it if there is room.
 
@@ -335,13 +343,13 @@ def _sample(t, y, force, sinkage, stage, fall, impact, p, e0, audit, samples, n_
     return n_samples
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**COMPILED)
 def _soil_record(row, soil):
     row[16], row[17], row[18], row[19], row[20], row[21] = (soil[6], soil[1], soil[2], soil[0],
                                                             soil[3], soil[4])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**COMPILED)
 def simulate_case(p, nodes, weights, falls, samples):
     """Run one case; fills `falls` (max_falls x len(FALL_FIELDS)) and, if it has rows,
     `samples` (rows x len(SAMPLE_FIELDS)).
@@ -433,7 +441,7 @@ def simulate_case(p, nodes, weights, falls, samples):
                     break
                 h = min(h, max_step, t_end - t)
                 for s in range(1, STAGES):
-                    for i in range(6):
+                    for i in range(DYNAMIC):
                         acc = 0.0
                         for j in range(s):
                             acc += _A[s, j] * stages[j, i]
@@ -639,7 +647,10 @@ def simulate_case(p, nodes, weights, falls, samples):
                     if hi < best:
                         best, fired = hi, candidate
                 t_stop = best if fired >= 0 else tb
-                _dwell_state(t_stop, y_start, p, y)
+                if fired >= 0:
+                    _dwell_state(t_stop, y_start, p, y)
+                else:
+                    y[:] = probe
                 t = t0 + t_stop
                 n_samples = _sample(t, y, _load(y, p), max(y[1] - surface, 0.0), stage, count,
                                     impact, p, e0, audit, samples, n_samples)
@@ -710,7 +721,10 @@ def simulate_case(p, nodes, weights, falls, samples):
                                            trial[1] - touch_depth, y_start, 0.0, rcont, p, 1,
                                            touch_depth, x_eq, rest, trial, 1e-15 * max(1.0, t0))
                             fired = 0
-                    _flight_state(t_stop, y_start, p, y)
+                    if fired >= 0:
+                        _flight_state(t_stop, y_start, p, y)
+                    else:
+                        y[:] = probe
                     t = t0 + t_stop
                     n_samples = _sample(t, y, 0.0, 0.0, PULL_OUT, count, impact, p, e0, audit,
                                         samples, n_samples)
@@ -767,13 +781,17 @@ def simulate_case(p, nodes, weights, falls, samples):
     return count, termination, error, flags, audit[0] / audit[1], n_samples, needed, y[4]
 
 
-@njit(parallel=True, cache=True, error_model="numpy")
+@njit(parallel=True, **COMPILED)
 def simulate_batch(parameters, nodes, weights, falls, summary):
     """Run every row of `parameters` in parallel; fills `falls` (cases x max_falls x fields)
     and `summary` (cases x 6: falls, termination, error, flags, residual, final soil work)."""
-    empty = np.empty((0, len(SAMPLE_FIELDS)))
     for case in prange(parameters.shape[0]):
-        result = simulate_case(parameters[case], nodes[case], weights[case], falls[case], empty)
+        # private copies: views would share their parent's reference count between threads
+        own_falls = np.empty(falls.shape[1:])
+        result = simulate_case(parameters[case].copy(), nodes[case].copy(),
+                               weights[case].copy(), own_falls,
+                               np.empty((0, len(SAMPLE_FIELDS))))
+        falls[case] = own_falls
         summary[case, 0], summary[case, 1], summary[case, 2] = result[0], result[1], result[2]
         summary[case, 3], summary[case, 4], summary[case, 5] = result[3], result[4], result[7]
 
