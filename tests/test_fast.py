@@ -8,6 +8,7 @@ import pandas as pd
 import pytest
 import xarray as xr
 from click.testing import CliRunner
+from scipy.integrate import solve_ivp
 
 from softfall import Options, Rover, Run, Scenario, Soil, Wheel, load_scenario, simulate
 from softfall.batch import simulate_many
@@ -38,7 +39,7 @@ def random_scenarios(count, seed):
                                                       "bekker-arc"])),
                             memory=str(rng.choice(["reset", "plastic", "wong"])),
                             soil_change=str(rng.choice(["none", "reece"]))),
-            run=Run(t_end=2.0, max_falls=8, rtol=1e-10))
+            run=Run(t_end=2.0, max_falls=8, rtol=1e-9))
 
 
 def disagreement(reference, fast):
@@ -59,14 +60,16 @@ def disagreement(reference, fast):
 
 
 def test_engines_agree_on_200_random_scenarios():
-    # Tolerance 1e-6 at rtol 1e-10 (the default). At rtol 1e-9 long chains of Wong's elastic
-    # bounces drift by up to ~2e-6 in the reference engine itself (measured against rtol 1e-13).
+    # 1e-6 at rtol 1e-9, as the issue asks. Measured: largest disagreement 9.4e-7, a chain of
+    # Wong's elastic bounces where the reference engine is the one off (9.4e-7 against a run at
+    # rtol 1e-13; the fast engine 1.2e-9). At rtol 1e-8 three such chains differ by 8e-6-1.6e-5,
+    # each engine's own error there being up to that size: long bounce chains amplify errors.
     compared = refused = 0
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for scenario in random_scenarios(200, seed=7):
             try:
-                reference = simulate(scenario)
+                reference = simulate(scenario, engine="reference")
             except SoftfallInputError:
                 with pytest.raises(SoftfallInputError):
                     simulate(scenario, engine="fast")
@@ -81,10 +84,81 @@ def test_engines_agree_on_200_random_scenarios():
     assert compared >= 150
 
 
+def unbounded_dwell(scenario, entry, force_max, duration):
+    """A tuned solve_ivp through one dwell, without a step bound: DOP853 at rtol 1e-8 with
+    terminal events on the load (pull-out below -1e-9 W, sinking again above F_max). The wheel is
+    held, so only the sprung mass moves (Eq. 25). Returns the solution and its first event as
+    (time, 0 pull-out / 1 sinks again), or None."""
+    rover, g = scenario.rover, scenario.gravity
+    m_s, m_us = rover.sprung_mass, rover.unsprung_mass
+    k_s, c_s = rover.suspension_stiffness, rover.suspension_damping
+    z_us = entry["z_us [m]"]
+
+    def load(t, y):
+        return m_us * g + k_s * (y[0] - z_us) + c_s * y[1]
+
+    def pull_out(t, y):
+        return load(t, y) + 1e-9 * (m_s + m_us) * g
+
+    def sinks_again(t, y):
+        return load(t, y) - force_max
+
+    pull_out.terminal, pull_out.direction = True, -1
+    sinks_again.terminal, sinks_again.direction = True, 1
+    solution = solve_ivp(lambda t, y: [y[1], g - (k_s * (y[0] - z_us) + c_s * y[1]) / m_s],
+                         (0.0, 1.5 * duration + 0.05), [entry["z_s [m]"], entry["v_s [m/s]"]],
+                         method="DOP853", rtol=1e-8, atol=1e-12, events=[pull_out, sinks_again],
+                         dense_output=True)
+    events = [(times[0], kind) for kind, times in enumerate(solution.t_events) if len(times)]
+    return solution, load, (min(events) if events else None)
+
+
+def dwells_ending_in_pull_out(result):
+    """(state entering the dwell, its duration) for each dwell of a run that ends in a lift-off."""
+    series = result.timeseries
+    stage = series["stage"].to_numpy()
+    for end in np.flatnonzero((stage[:-1] == "dwell") & (stage[1:] == "pull-out")):
+        start = end
+        while stage[start - 1] == "dwell":
+            start -= 1
+        entry = series.iloc[start - 1]
+        yield entry, series["time [s]"].iloc[end] - entry["time [s]"]
+
+
+def test_fast_engine_finds_short_lift_offs_an_unbounded_solve_ivp_steps_over():
+    # Measured on this draw: 654 lift-offs from dwell in 391 runs; the unbounded solver steps
+    # over 2 of them (hops of 0.9 and 3 micrometres, so 1 fall fewer in 2 runs).
+    missed = lift_offs = 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for scenario in random_scenarios(400, seed=3):
+            scenario = replace(scenario, options=replace(scenario.options, memory="reset"))
+            try:
+                fast = simulate(scenario, engine="fast")
+            except SoftfallInputError:
+                continue
+            for entry, duration in dwells_ending_in_pull_out(fast):
+                lift_offs += 1
+                solution, load, first = unbounded_dwell(scenario, entry, entry["soil_force [N]"],
+                                                        duration)
+                if first is not None and first[1] == 0:
+                    assert first[0] == pytest.approx(duration, rel=1e-6, abs=1e-9)
+                    continue
+                missed += 1
+                # the dip is real: the unbounded solver's own solution goes through it
+                times = np.linspace(0.0, duration * (1 + 1e-6), 20_001)
+                assert load(times, solution.sol(times)).min() < 0.0
+                # and the reference engine (steps bounded, pieces cut at the load's turns)
+                # finds the same falls as the fast engine
+                assert len(simulate(scenario, engine="reference").falls) == len(fast.falls)
+    assert lift_offs > 500
+    assert missed >= 1
+
+
 def test_fast_engine_returns_the_same_result_object(paper):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        fast, reference = simulate(paper, engine="fast"), simulate(paper)
+        fast, reference = simulate(paper, engine="fast"), simulate(paper, engine="reference")
     assert list(fast.falls.columns) == list(reference.falls.columns)
     assert list(fast.timeseries.columns) == list(reference.timeseries.columns)
     assert fast.termination == reference.termination == "rest"

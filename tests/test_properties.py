@@ -3,12 +3,13 @@
 import warnings
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from softfall import Options, Rover, Run, Scenario, Soil, Wheel, simulate
 from softfall.errors import SinkageBeyondRadiusError
-from softfall.simulate import LOAD_TOLERANCE
+from softfall.simulate import ENGINES, LOAD_TOLERANCE
 
 scenarios = st.builds(
     lambda m_s, m_us, k_s, zeta, h, g, n, k_phi, law, memory: Scenario(
@@ -26,14 +27,15 @@ scenarios = st.builds(
 )
 
 
+@pytest.mark.parametrize("engine", ENGINES)
 @settings(max_examples=100, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.too_slow])
 @given(scenarios)
-def test_physical_behaviour(scenario):
+def test_physical_behaviour(engine, scenario):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
-            result = simulate(scenario)
+            result = simulate(scenario, engine=engine)
         except SinkageBeyondRadiusError:
             return  # a clean refusal is a valid outcome for a drop too hard for the wheel
     series, energy, falls = result.timeseries, result.energy, result.falls

@@ -1,20 +1,29 @@
-"""The reference engine against closed forms, conservation and the model's rules."""
+"""Both engines against closed forms, conservation and the model's rules."""
 
 import math
 import warnings
+from functools import partial
 
 import numpy as np
 import pytest
 from scipy.linalg import expm
 from scipy.optimize import brentq
 
-from softfall import Options, Rover, Run, Scenario, Soil, Wheel, get_soil, simulate
+import softfall
+from softfall import Options, Rover, Run, Scenario, Soil, Wheel, get_soil
 from softfall.errors import ContactAngleWarning, SinkageBeyondRadiusError, SoftfallInputError
+from softfall.simulate import ENGINES
 
 from helpers import EXAMPLES, modified
 
 LINEAR_SOIL = Soil(name="linear", n=0.5, k_c=2.0e4, k_phi=8.0e5, cohesion=1e3,
                    wong_k0=2e6, wong_kuA=4e8)
+
+
+@pytest.fixture(params=ENGINES)
+def simulate(request):
+    """Every test here runs on both engines."""
+    return partial(softfall.simulate, engine=request.param)
 
 
 def _scenario(soil=LINEAR_SOIL, **options):
@@ -23,7 +32,7 @@ def _scenario(soil=LINEAR_SOIL, **options):
                     drop_height=0.15, gravity=9.81, options=Options(**options), run=run)
 
 
-def test_linear_soil_first_sinkage_matches_matrix_exponential():
+def test_linear_soil_first_sinkage_matches_matrix_exponential(simulate):
     # n = 1/2 makes Eq. (24) a linear spring F = k_z s: stage 1 is a linear ODE with the closed
     # form x(t) = expm(M t) [x0; 1], M the augmented system matrix of Eq. (27).
     scenario = _scenario()
@@ -53,7 +62,7 @@ def test_linear_soil_first_sinkage_matches_matrix_exponential():
     assert first_dwell["z_s [m]"] == pytest.approx(state(t_max)[0], rel=1e-8)
 
 
-def test_eq_32_is_exact_for_the_linear_soil():
+def test_eq_32_is_exact_for_the_linear_soil(simulate):
     # n = 1/2: the work of F = k_z s is the triangle F_max s_max / 2 (the paper's Section 6).
     ratios = simulate(_scenario()).falls["work_exact_over_triangle [-]"].dropna()
     assert len(ratios) >= 2
@@ -61,7 +70,7 @@ def test_eq_32_is_exact_for_the_linear_soil():
 
 
 @pytest.mark.parametrize("n", [0.3, 0.8, 1.1])
-def test_work_ratio_is_2_over_n_plus_3_half(n):
+def test_work_ratio_is_2_over_n_plus_3_half(n, simulate):
     soil = Soil(name="s", n=n, k_c=1e4, k_phi=1e7 * 0.05 ** (1.1 - n), cohesion=1e3)
     result = simulate(_scenario(soil))
     ratios = result.falls["work_exact_over_triangle [-]"].dropna()
@@ -73,7 +82,7 @@ def test_work_ratio_is_2_over_n_plus_3_half(n):
     assert np.allclose(falls["work_soil [J]"], closed, rtol=1e-8)
 
 
-def test_rest_sinkage_approaches_static_sinkage_from_above_when_loaded_slowly():
+def test_rest_sinkage_approaches_static_sinkage_from_above_when_loaded_slowly(simulate):
     # Rigid-plastic soil (MODEL.md) holds the wheel wherever its sinkage stage ended, so the rest
     # sinkage s satisfies F(s) >= W = (m_s + m_us) g, i.e. s >= (W/k_z)^(1/(n+1/2)), with
     # equality only in the quasi-static limit. A light wheel under an overdamped suspension,
@@ -98,7 +107,7 @@ SCENARIOS = sorted(p for p in EXAMPLES.glob("*.toml") if p.name != "sweep.toml")
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
 @pytest.mark.parametrize("memory", ["reset", "plastic", "wong"])
 @pytest.mark.parametrize("law", ["triangular", "triangular-exact", "bekker-arc"])
-def test_energy_audit_closes_on_every_example(path, memory, law):
+def test_energy_audit_closes_on_every_example(path, memory, law, simulate):
     from softfall import load_scenario
 
     scenario = load_scenario(path)
@@ -112,7 +121,7 @@ def test_energy_audit_closes_on_every_example(path, memory, law):
     assert len(result.falls) >= 2
 
 
-def test_paper_example_has_five_falls_and_constant_vs_changing_k_z(paper):
+def test_paper_example_has_five_falls_and_constant_vs_changing_k_z(paper, simulate):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         changing = simulate(paper)
@@ -127,14 +136,14 @@ def test_paper_example_has_five_falls_and_constant_vs_changing_k_z(paper):
         constant.falls["work_soil [J]"].iloc[0], rel=1e-9)
 
 
-def test_terminations():
+def test_terminations(simulate):
     assert simulate(_scenario(run=Run(t_end=0.2, max_falls=50))).termination == "t_end"
     result = simulate(_scenario(run=Run(t_end=5.0, max_falls=2)))
     assert result.termination == "max_falls" and len(result.falls) == 2
     assert simulate(_scenario(run=Run(t_end=20.0, max_falls=100))).termination == "rest"
 
 
-def test_plastic_landing_loses_the_wheel_kinetic_energy():
+def test_plastic_landing_loses_the_wheel_kinetic_energy(simulate):
     result = simulate(_scenario(memory="plastic"))
     later = result.falls.iloc[1:]
     assert len(later) >= 1
@@ -144,7 +153,7 @@ def test_plastic_landing_loses_the_wheel_kinetic_energy():
     assert np.all(np.diff(result.falls["sinkage_max [m]"]) >= -1e-12)
 
 
-def test_reset_digs_deeper_every_fall_and_history_memories_do_not():
+def test_reset_digs_deeper_every_fall_and_history_memories_do_not(simulate):
     reset = simulate(_scenario(memory="reset")).falls
     assert np.all(np.diff(reset["rut_depth [m]"].dropna()) > 0)
     wong = simulate(_scenario(memory="wong"))
@@ -154,7 +163,7 @@ def test_reset_digs_deeper_every_fall_and_history_memories_do_not():
     assert wong.energy_residual < 1e-8
 
 
-def test_wong_rebound_is_the_elastic_part():
+def test_wong_rebound_is_the_elastic_part(simulate):
     result = simulate(_scenario(memory="wong"))
     first = result.falls.iloc[0]
     z_a = first["sinkage_max [m]"]
@@ -163,7 +172,7 @@ def test_wong_rebound_is_the_elastic_part():
     assert first["rut_depth [m]"] == pytest.approx(z_a - p_a / k_a, rel=1e-9)
 
 
-def test_wide_contact_warns_or_refuses():
+def test_wide_contact_warns_or_refuses(simulate):
     deep = Soil(name="soft", n=1.0, k_c=0.0, k_phi=5.0e5, cohesion=100.0)
     with pytest.warns(ContactAngleWarning, match="45 deg"):
         result = simulate(_scenario(deep, run=Run(t_end=0.3, max_falls=1)))
@@ -176,13 +185,13 @@ def test_wide_contact_warns_or_refuses():
         simulate(_scenario(deep, force_law="bekker-arc", run=Run(t_end=0.3, max_falls=1)))
 
 
-def test_sinking_past_the_radius_is_a_clear_error():
+def test_sinking_past_the_radius_is_a_clear_error(simulate):
     very_soft = Soil(name="mud", n=1.0, k_c=0.0, k_phi=5.0e3, cohesion=100.0)
     with pytest.raises(SinkageBeyondRadiusError, match="radius"):
         simulate(_scenario(very_soft, force_law="bekker-arc"))
 
 
-def test_stages_follow_the_model():
+def test_stages_follow_the_model(simulate):
     result = simulate(_scenario())
     series = result.timeseries
     first = series[series["fall"] == 1]

@@ -84,8 +84,8 @@ def fall_table(falls, title: str) -> Table:
 @click.option("--out", "out_dir", type=click.Path(path_type=Path),
               help="Folder to write falls.csv, timeseries.csv, energy.csv and result.nc into.")
 @click.option("--force", is_flag=True, help="Overwrite existing output files.")
-@click.option("--engine", type=click.Choice(["reference", "fast"]), default="reference",
-              show_default=True, help="scipy reference engine or the compiled fast engine.")
+@click.option("--engine", type=click.Choice(["fast", "reference"]), default="fast",
+              show_default=True, help="the compiled fast engine or the scipy reference engine.")
 @clean_errors
 def run(scenario, out_dir, force, engine):
     """Simulate SCENARIO (a TOML file) and print the per-fall table and the energy residual."""

@@ -117,6 +117,8 @@ def _force(law, s, radius, width, n, pressure_coefficient, k_z, nodes, weights):
     if law == 0:
         return k_z * math.exp((n + 0.5) * math.log(s))  # s^(n+1/2); exp-log is cheaper than pow
     theta_1 = math.acos(1.0 - min(s, radius) / radius)  # past r the run stops at the event
+    if theta_1 == 0.0:  # s/r below rounding, as in wheel_force
+        return 0.0
     if law == 1:
         return 2.0 * width * pressure_coefficient * s ** n * s / theta_1
     total = 0.0
@@ -425,7 +427,11 @@ def simulate_case(p, nodes, weights, falls, samples):
                 if _event_value(4, y, p, 0.0, x_eq, rest) > 0:
                     termination = 2
                     break
-            h = min(h_last, max_step)
+            stage_step = max_step
+            if stage == ELASTIC:  # Wong's line is a spring, often stiffer than the virgin curve
+                stage_step = min(max_step, STEP_FRACTION * 2.0 * math.pi
+                                 / math.sqrt((line[2] + k_s) / m_us))
+            h = min(h_last, stage_step)
             if stage == SINKAGE and y[1] <= surface and y[3] > 0.0:
                 # touch-down: F ~ k_z s^q (q = n + 1/2) is not smooth at s = 0; a first step
                 # whose soil impulse, k_z v^q h^(q+1) / (q+1), is rtol of the wheel's momentum
@@ -434,12 +440,16 @@ def simulate_case(p, nodes, weights, falls, samples):
                         ** (1.0 / (q + 1.0)))
             force = _rhs(y, p, stage, surface, soil[5], soil[6], line, nodes, weights,
                          stages, 0)
+            if t > 0.0:  # each piece opens with its first state, as in the reference engine
+                n_samples = _sample(t, y, force, max(y[1] - surface, 0.0), stage, count, impact,
+                                    p, e0, audit, samples, n_samples)
+                needed += 1
             fired = -1
             first_step, rejected = True, False
             while True:
                 if t >= t_end:
                     break
-                h = min(h, max_step, t_end - t)
+                h = min(h, stage_step, t_end - t)
                 for s in range(1, STAGES):
                     for i in range(DYNAMIC):
                         acc = 0.0
@@ -608,6 +618,9 @@ def simulate_case(p, nodes, weights, falls, samples):
                 falls[count - 1, 11] = t
                 termination = 2
                 break
+            n_samples = _sample(t, y, _load(y, p), max(y[1] - surface, 0.0), stage, count,
+                                impact, p, e0, audit, samples, n_samples)
+            needed += 1
             fired = -1
             t0 = t
             y_start[:] = y
@@ -686,6 +699,9 @@ def simulate_case(p, nodes, weights, falls, samples):
             landed, rising = False, True
             while not landed:
                 t0, ta, fired = t, 0.0, -1
+                n_samples = _sample(t, y, 0.0, 0.0, PULL_OUT, count, impact, p, e0, audit,
+                                    samples, n_samples)
+                needed += 1
                 y_start[:] = y
                 while fired < 0 and t0 + ta < t_end:
                     tb = min(ta + flight_step, t_end - t0)

@@ -200,9 +200,9 @@ class _ReferenceRun:
 
     # --- stages ----------------------------------------------------------------------------
 
-    def _integrate(self, stage, rhs, t0, y0, events):
+    def _integrate(self, stage, rhs, t0, y0, events, max_step=None):
         solution = solve_ivp(rhs, (t0, self.t_end), y0, method="DOP853", rtol=self.rtol,
-                             atol=self.atol, max_step=self.max_step, events=events,
+                             atol=self.atol, max_step=max_step or self.max_step, events=events,
                              dense_output=True)
         if solution.status == -1:
             raise RuntimeError(f"integration failed at t = {solution.t[-1]:g} s: "
@@ -346,8 +346,11 @@ class _ReferenceRun:
         else:
             events = [_event(lambda t, y: y[1] - line.depth, +1, start=t),
                       _event(lambda t, y: y[3], -1, start=t)]
+        # the line is a spring, often stiffer than the virgin curve: its period bounds the step
+        line_period = 2.0 * math.pi / math.sqrt((line.slope + self.k_s) / self.m_us)
         solution, fired = self._integrate(ELASTIC, self._rhs_free(line), t, y,
-                                          [*events, _event(rest, +1)])
+                                          [*events, _event(rest, +1)],
+                                          min(self.max_step, STEP_FRACTION * line_period))
         t, y = solution.t[-1], solution.y[:, -1].copy()
         if fired is None:
             return None
@@ -484,13 +487,13 @@ class _ReferenceRun:
 ENGINES = ("reference", "fast")
 
 
-def simulate(scenario: Scenario, engine: str = "reference") -> SimulationResult:
+def simulate(scenario: Scenario, engine: str = "fast") -> SimulationResult:
     """Simulate repeated falls of the scenario's quarter rover on its soil.
 
     Ends at ``scenario.run.t_end``, after ``max_falls`` falls, or when the rover has come to
-    rest (MODEL.md); ``result.termination`` says which. `engine` is ``"reference"`` (this
-    module: scipy, readable) or ``"fast"`` (:mod:`softfall.fast`: compiled, closed-form flight
-    and dwell); both return the same result object.
+    rest (MODEL.md); ``result.termination`` says which. `engine` is ``"fast"``
+    (:mod:`softfall.fast`: compiled, closed-form flight and dwell) or ``"reference"`` (this
+    module: scipy, readable, the check); both return the same result object.
     """
     if engine == "fast":
         from .fast import simulate_fast
