@@ -1,12 +1,25 @@
 """Reference (scipy DOP853) vs fast (numba) engine, measured in one run. Not part of the tests.
 
-Prints: first-call cost of the fast engine in this process (JIT from the on-disk cache, or a
-compile when the cache is cold), single-case latency of both engines (median of repeats) and
-their ratio, batch throughput on all cores, and the accuracy of each engine against a
-tight-tolerance reference run (rtol 1e-13). Run: python benchmarks/bench_engines.py
+Prints, all measured here and now:
+
+* the JIT cost: a full compile (a fresh process with an empty cache directory) and the first call
+  in a fresh process that loads the compiled engine from the on-disk cache;
+* single-case latency on the paper scenario at rtol 1e-8, 1e-9 and 1e-10: the reference engine
+  (median of 5 runs of ``simulate``) and the fast engine's core (median of 300 calls), their
+  ratio, and the accuracy of each against the reference engine at rtol 1e-13 (largest relative
+  error of max sinkage, max force and soil work per fall);
+* the same through ``simulate`` (the fast engine plus building the result's tables);
+* batch throughput of ``simulate_many`` on 10,000 cases, on one thread and on all cores: the paper
+  case repeated, and the 100 x 100 grid of ``examples/sweep.toml``.
+
+Run: ``python benchmarks/bench_engines.py`` (about a minute, plus a compile).
 """
 
+import os
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 import warnings
 from dataclasses import replace
@@ -17,63 +30,91 @@ import pandas as pd
 
 warnings.simplefilter("ignore")
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+FIRST_CALL = ("import time, softfall; s = softfall.load_scenario({path!r}); "
+              "t = time.perf_counter(); softfall.simulate(s); print(time.perf_counter() - t)")
 
 
-def median_time(function, repeats):
+def timed(function, repeats, pick=statistics.median):
+    """`pick` (median, or min for the best) of `repeats` wall times of `function()` [s]."""
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
         function()
         times.append(time.perf_counter() - start)
-    return statistics.median(times)
+    return pick(times)
+
+
+def first_call_seconds(cache_dir=None):
+    """Time of the first ``simulate`` in a fresh process (a compile if `cache_dir` is empty)."""
+    environment = dict(os.environ, **({"NUMBA_CACHE_DIR": cache_dir} if cache_dir else {}))
+    code = FIRST_CALL.format(path=str(EXAMPLES / "paper.toml"))
+    output = subprocess.run([sys.executable, "-c", code], env=environment, check=True,
+                            capture_output=True, text=True).stdout
+    return float(output.split()[-1])
+
+
+def worst_error(result, truth):
+    return max(float(np.nanmax(np.abs(result[c] - truth[c]) / np.abs(truth[c])))
+               for c in ("sinkage_max [m]", "force_max [N]", "work_soil [J]"))
+
+
+def with_rtol(scenario, rtol):
+    return replace(scenario, run=replace(scenario.run, rtol=rtol))
 
 
 def main():
-    start = time.perf_counter()
+    import numba
+
     from softfall import load_scenario, simulate
     from softfall.batch import simulate_many
     from softfall.fast import FALL_FIELDS, SAMPLE_FIELDS, parameters_of, quadrature, simulate_case
+    from softfall.sweep import load_sweep
 
-    import_time = time.perf_counter() - start
+    with tempfile.TemporaryDirectory() as empty:
+        compile_time = first_call_seconds(empty)
+    print(f"JIT: full compile {compile_time:.1f} s (once, then cached on disk); first call in a "
+          f"fresh process with the cache warm {first_call_seconds():.2f} s")
+
     base = load_scenario(EXAMPLES / "paper.toml")
-    start = time.perf_counter()
-    simulate(base, engine="fast")
-    first_call = time.perf_counter() - start
-    print(f"import softfall: {import_time:.2f} s; first fast call in this process: "
-          f"{first_call:.2f} s (warm disk cache: load only; cold: compile)")
-
-    truth = simulate(replace(base, run=replace(base.run, rtol=1e-13))).falls
-    print(f"\n{'rtol':>6} {'reference':>12} {'fast':>10} {'ratio':>7}   accuracy of max sinkage, "
-          "max force, work per fall vs rtol 1e-13 (largest relative error)")
-    for rtol in (1e-8, 1e-10):
-        scenario = replace(base, run=replace(base.run, rtol=rtol))
+    simulate(base)
+    truth = simulate(with_rtol(base, 1e-13), engine="reference").falls
+    print(f"\nsingle case, paper scenario ({len(truth)} falls); accuracy = largest relative error "
+          "per fall against the reference at rtol 1e-13")
+    print(f"{'rtol':>6} {'reference':>11} {'fast':>9} {'ratio':>6}  {'simulate()':>10} "
+          f"{'ratio':>6}  {'accuracy: reference':>20} {'fast':>8}")
+    for rtol in (1e-8, 1e-9, 1e-10):
+        scenario = with_rtol(base, rtol)
         row = parameters_of(scenario)
         nodes, weights = quadrature(scenario.soil.n, scenario.options.force_law)
         falls = np.full((scenario.run.max_falls, len(FALL_FIELDS)), np.nan)
         empty = np.empty((0, len(SAMPLE_FIELDS)))
-        reference = median_time(lambda: simulate(scenario), 5)  # noqa: B023
-        core = median_time(lambda: simulate_case(row, nodes, weights, falls, empty), 200)  # noqa: B023
-        errors = []
-        for engine in ("reference", "fast"):
-            result = simulate(scenario, engine=engine).falls
-            worst = max(float(np.nanmax(np.abs(result[c] - truth[c]) / np.abs(truth[c])))
-                        for c in ("sinkage_max [m]", "force_max [N]", "work_soil [J]"))
-            errors.append(worst)
-        print(f"{rtol:>6.0e} {reference * 1e3:>9.1f} ms {core * 1e6:>7.0f} us "
-              f"{reference / core:>6.0f}x   reference {errors[0]:.1e}, fast {errors[1]:.1e}")
+        reference = timed(lambda: simulate(scenario, engine="reference"), 5)  # noqa: B023
+        core = timed(lambda: simulate_case(row, nodes, weights, falls, empty), 300)  # noqa: B023
+        whole = timed(lambda: simulate(scenario), 30)  # noqa: B023
+        errors = [worst_error(simulate(scenario, engine=engine).falls, truth)
+                  for engine in ("reference", "fast")]
+        print(f"{rtol:>6.0e} {reference * 1e3:>8.1f} ms {core * 1e6:>6.0f} us "
+              f"{reference / core:>5.0f}x  {whole * 1e3:>7.2f} ms {reference / whole:>5.0f}x  "
+              f"{errors[0]:>20.1e} {errors[1]:>8.1e}")
 
-    heights = np.linspace(0.02, 0.5, 100)
-    dampings = np.linspace(0.0, 400.0, 100)
-    grid_h, grid_c = np.meshgrid(heights, dampings)
-    cases = pd.DataFrame({"drop_height": grid_h.ravel(), "suspension_damping": grid_c.ravel()})
-    simulate_many(base, cases.iloc[:50])
-    start = time.perf_counter()
-    simulate_many(base, cases)
-    elapsed = time.perf_counter() - start
-    import numba
-
-    print(f"\nbatch: {len(cases)} cases in {elapsed:.2f} s = {len(cases) / elapsed:,.0f} cases/s "
-          f"on {numba.get_num_threads()} threads (rtol {base.run.rtol:g})")
+    _, grid, _ = load_sweep(EXAMPLES / "sweep.toml")
+    batches = {"paper case x 10,000": pd.DataFrame({"drop_height": np.full(10_000,
+                                                                           base.drop_height)}),
+               "examples/sweep.toml grid": grid}
+    cores = numba.get_num_threads()
+    print(f"\nbatch: simulate_many on 10,000 cases, cases/s (best of 3) on 1 and {cores} threads")
+    for rtol in (1e-8, 1e-10):
+        scenario = with_rtol(base, rtol)
+        simulate_many(scenario, grid.iloc[:50])
+        for name, cases in batches.items():
+            rates = []
+            for threads in (1, cores):
+                numba.set_num_threads(threads)
+                seconds = timed(lambda: simulate_many(scenario, cases), 3, min)  # noqa: B023
+                rates.append(len(cases) / seconds)
+            print(f"  rtol {rtol:g}, {name:<26} {rates[0]:>8,.0f} (1 thread) {rates[1]:>8,.0f} "
+                  f"({cores} threads)")
+        numba.set_num_threads(cores)
 
 
 if __name__ == "__main__":

@@ -7,11 +7,13 @@ What differs from the reference engine is only how the equations are solved:
   alone is one), and the damper's work is the oscillator's loss of energy, exactly;
 * sinkage and Wong's elastic stage are integrated by Dormand and Prince's 8(5,3) pair with its
   7th-order dense output (Hairer, Norsett & Wanner, *Solving ODEs I*, II.10), the method of the
-  reference engine, with the same error control;
+  reference engine, with the same error control; the first step after a touch-down is sized
+  for the force's s^(n+1/2) onset, which is not smooth, instead of being found by rejections;
 * every stage boundary is a root of its event function, found by the Illinois method on the
   closed form or the dense output; steps (and, in closed-form stages, the intervals that are
-  searched for sign changes) are bounded by a twentieth of the shortest natural period, as in the
-  reference engine, so that a short hop is not stepped over.
+  searched for sign changes) are bounded by a twentieth of the shortest natural period (on
+  Wong's line, of the line's own), as in the reference engine, so that a short hop is not
+  stepped over.
 
 One case is one call of :func:`simulate_case` on a row of parameters (:data:`PARAMETERS`);
 :func:`simulate_batch` runs many rows in parallel over all cores.
@@ -58,9 +60,12 @@ STANDARD_GRAVITY = 9.80665
 DENSITY_LOW, DENSITY_HIGH = 1500.0, 1800.0
 STEP_FRACTION = 1.0 / 20.0
 LOAD_TOLERANCE = 1e-9  # as the reference engine's
+#: A recorded series has this many samples per closed-form piece (flight, dwell), so that it
+#: plots smoothly; the engine itself needs only the piece's ends.
+SERIES_DETAIL = 4
 
-#: Compiled once, cached on disk. The force law and the right-hand side are inlined where they
-#: are called: as calls, each passed array costs an atomic reference-count update, which took
+#: Compiled once, cached on disk. The right-hand side and its force law are inlined into the
+#: integrator: as calls, each array passed costs an atomic reference-count update, which took
 #: about half the run time (and contended between threads in a batch).
 COMPILED = dict(cache=True, error_model="numpy")
 
@@ -109,8 +114,7 @@ def _soil_of_fall(p, fall):
             extrapolated)
 
 
-@njit(**COMPILED, inline="always")
-def _force(law, s, radius, width, n, pressure_coefficient, k_z, nodes, weights):
+def _force_law(law, s, radius, width, n, pressure_coefficient, k_z, nodes, weights):
     """Soil force [N] at sinkage s [m] by law 0 (Eq. 24), 1 (Eq. 17) or 2 (the arc)."""
     if s <= 0.0:
         return 0.0
@@ -130,6 +134,10 @@ def _force(law, s, radius, width, n, pressure_coefficient, k_z, nodes, weights):
             math.sin(half_gap) / half_gap)
         total += weights[i] * (radius * smooth) ** n * math.cos(theta_1 * u)
     return width * radius * pressure_coefficient * theta_1 * total
+
+
+_force_inlined = njit(**COMPILED, inline="always")(_force_law)  # in the right-hand side
+_force = njit(**COMPILED)(_force_law)  # elsewhere: a call, compiled once
 
 
 # --- closed forms ----------------------------------------------------------------------------
@@ -205,8 +213,8 @@ def _stage_force(y, p, mode, surface, pressure_coefficient, k_z, line, nodes, we
     """Soil force on the wheel in a sinkage (virgin curve) or elastic (Wong's line) stage.
     (Scalars rather than the soil's tuple: numba passes the mixed tuple at ~100 ns a call.)"""
     if mode == SINKAGE:
-        return _force(int(p[23]), y[1] - surface, p[5], p[6], p[8], pressure_coefficient, k_z,
-                      nodes, weights)
+        return _force_inlined(int(p[23]), y[1] - surface, p[5], p[6], p[8],
+                              pressure_coefficient, k_z, nodes, weights)
     return max(0.0, line[1] - line[2] * (line[0] - y[1]))
 
 
@@ -349,6 +357,27 @@ def _sample(t, y, force, sinkage, stage, fall, impact, p, e0, audit, samples, n_
 def _soil_record(row, soil):
     row[16], row[17], row[18], row[19], row[20], row[21] = (soil[6], soil[1], soil[2], soil[0],
                                                             soil[3], soil[4])
+
+
+@njit(**COMPILED)
+def _interior_samples(mode, t0, ta, tb, y_start, p, surface, count, impact, e0, audit, samples,
+                      n_samples, state):
+    """When a series is recorded, SERIES_DETAIL - 1 evenly spaced states inside the closed-form
+    piece [ta, tb] of a dwell (mode 1) or a flight (mode 2) starting at t0 from y_start, so that
+    plots of the series are smooth. Returns (samples recorded, samples needed)."""
+    if samples.shape[0] == 0:
+        return n_samples, 0
+    for k in range(1, SERIES_DETAIL):
+        x = ta + (tb - ta) * k / SERIES_DETAIL
+        if mode == 1:
+            _dwell_state(x, y_start, p, state)
+            force, sinkage, stage = _load(state, p), max(state[1] - surface, 0.0), DWELL
+        else:
+            _flight_state(x, y_start, p, state)
+            force, sinkage, stage = 0.0, 0.0, PULL_OUT
+        n_samples = _sample(t0 + x, state, force, sinkage, stage, count, impact, p, e0, audit,
+                            samples, n_samples)
+    return n_samples, SERIES_DETAIL - 1
 
 
 @njit(**COMPILED)
@@ -664,10 +693,13 @@ def simulate_case(p, nodes, weights, falls, samples):
                     _dwell_state(t_stop, y_start, p, y)
                 else:
                     y[:] = probe
+                n_samples, extra = _interior_samples(1, t0, ta, t_stop, y_start, p, surface,
+                                                     count, impact, e0, audit, samples,
+                                                     n_samples, trial)
                 t = t0 + t_stop
                 n_samples = _sample(t, y, _load(y, p), max(y[1] - surface, 0.0), stage, count,
                                     impact, p, e0, audit, samples, n_samples)
-                needed += 1
+                needed += 1 + extra
                 ta = t_stop
                 for i in range(3):
                     ga[i] = gb[i]
@@ -741,10 +773,13 @@ def simulate_case(p, nodes, weights, falls, samples):
                         _flight_state(t_stop, y_start, p, y)
                     else:
                         y[:] = probe
+                    n_samples, extra = _interior_samples(2, t0, ta, t_stop, y_start, p, surface,
+                                                         count, impact, e0, audit, samples,
+                                                         n_samples, trial)
                     t = t0 + t_stop
                     n_samples = _sample(t, y, 0.0, 0.0, PULL_OUT, count, impact, p, e0, audit,
                                         samples, n_samples)
-                    needed += 1
+                    needed += 1 + extra
                     ta = t_stop
                 if fired < 0:
                     break  # t_end

@@ -169,13 +169,13 @@ def force_time(result, number: int, case: str):
     """Figs. 12-13: soil force on the wheel against time."""
     series = result.timeseries
     figure, axes = _figure(width=8.0)
-    axes.plot(series["time [s]"], series["soil_force [N]"], color="tab:red", lw=1)
+    axes.plot(series["time [s]"], series["soil_force [N]"], color="tab:red", lw=1,
+              label="reaction holding the wheel (dwell), 0 in flight")
     sinking = series["stage"] == "sinkage"
     axes.plot(series["time [s]"].where(sinking), series["soil_force [N]"].where(sinking),
               color="tab:red", lw=2.5, label="sinkage stage")
     axes.set(xlabel="time t [s]", ylabel="soil force F [N]",
-             title=f"Fig. {number}: soil force on the wheel, {case} soil "
-                   "(thin: the reaction holding the wheel in dwell)")
+             title=f"Fig. {number}: soil force on the wheel, {case} soil")
     axes.legend()
     axes.grid(alpha=0.3)
     return figure, series[["time [s]", "soil_force [N]", "stage", "fall"]]
