@@ -64,9 +64,10 @@ LOAD_TOLERANCE = 1e-9  # as the reference engine's
 #: plots smoothly; the engine itself needs only the piece's ends.
 SERIES_DETAIL = 4
 
-#: Compiled once, cached on disk. The right-hand side and its force law are inlined into the
-#: integrator: as calls, each array passed costs an atomic reference-count update, which took
-#: about half the run time (and contended between threads in a batch).
+#: Compiled once, cached on disk. The small helpers that take arrays (the right-hand side and
+#: its force law, the closed forms, events, samples, the dense output) are inlined: as calls,
+#: each array passed costs atomic reference-count updates, which took about half of the run time
+#: (and contended between threads in a batch). Inlining makes the compile longer (~40 s, once).
 COMPILED = dict(cache=True, error_model="numpy")
 
 # Dormand-Prince 8(5,3), the method of the reference engine (scipy's DOP853): its coefficient
@@ -143,7 +144,7 @@ _force = njit(**COMPILED)(_force_law)  # elsewhere: a call, compiled once
 # --- closed forms ----------------------------------------------------------------------------
 
 
-@njit(**COMPILED)
+@njit(**COMPILED, inline="always")
 def _oscillator(t, x0, w0, alpha, omega_squared):
     """Damped oscillator x'' + 2 alpha x' + omega^2 x = 0 from (x0, w0): (x, x') at t.
 
@@ -168,7 +169,7 @@ def _oscillator(t, x0, w0, alpha, omega_squared):
             decay * (w0 * c - (alpha * w0 + omega_squared * x0) * s))
 
 
-@njit(**COMPILED)
+@njit(**COMPILED, inline="always")
 def _flight_state(t, y0, p, out):
     """Both masses airborne: the centre of mass falls freely, the relative motion of the
     suspension is a damped oscillator (Eqs. 25-26 with F = 0); damper work from its energy."""
@@ -187,7 +188,7 @@ def _flight_state(t, y0, p, out):
     out[5] = y0[5] + 0.5 * (reduced * (w0 * w0 - w * w) + k_s * (x0 * x0 - x * x))
 
 
-@njit(**COMPILED)
+@njit(**COMPILED, inline="always")
 def _dwell_state(t, y0, p, out):
     """Wheel held at rest: the sprung mass oscillates about its equilibrium on the spring."""
     m_s, k_s, c_s, g = p[0], p[2], p[3], p[4]
@@ -202,7 +203,7 @@ def _dwell_state(t, y0, p, out):
 # --- the run ---------------------------------------------------------------------------------
 
 
-@njit(**COMPILED)
+@njit(**COMPILED, inline="always")
 def _load(y, p):
     """Load the wheel puts on the soil, L = m_us g + k_s (z_s - z_us) + c_s (v_s - v_us)."""
     return p[1] * p[4] + p[2] * (y[0] - y[1]) + p[3] * (y[2] - y[3])
@@ -255,7 +256,7 @@ def _dense_rows(y, y_new, h, stages, p, stage, surface, pressure_coefficient, k_
             rcont[3 + k, i] = h * acc
 
 
-@njit(**COMPILED)
+@njit(**COMPILED, inline="always")
 def _dense(theta, h, y0, rcont, out):
     """DOP853's dense output at ``t0 + theta h`` from its 7 interpolation rows `rcont`."""
     for i in range(6):
@@ -266,7 +267,7 @@ def _dense(theta, h, y0, rcont, out):
         out[i] = y0[i] + value
 
 
-@njit(**COMPILED)
+@njit(**COMPILED, inline="always")
 def _event_value(kind, y, p, level, x_eq, rest):
     """Event functions of the stages, as signed distances to the boundary."""
     if kind == 0:  # wheel velocity (max sinkage, apex)
@@ -331,7 +332,7 @@ def _root(mode, lo, hi, g_lo, g_hi, y0, h, rcont, p, kind, level, x_eq, rest, pr
     return hi
 
 
-@njit(**COMPILED)
+@njit(**COMPILED, inline="always")
 def _sample(t, y, force, sinkage, stage, fall, impact, p, e0, audit, samples, n_samples):
     """Audit the energy at one sample (MODEL.md) and record it if there is room.
 
@@ -353,7 +354,7 @@ def _sample(t, y, force, sinkage, stage, fall, impact, p, e0, audit, samples, n_
     return n_samples
 
 
-@njit(**COMPILED)
+@njit(**COMPILED, inline="always")
 def _soil_record(row, soil):
     row[16], row[17], row[18], row[19], row[20], row[21] = (soil[6], soil[1], soil[2], soil[0],
                                                             soil[3], soil[4])
