@@ -480,7 +480,9 @@ def _sections(scenario, tables, comparison, claims_table, grid, holds, by_law, b
         "Points 1-4 of each fall: 1 touch, 2 deepest point (start of dwell), 3 lift-off (start "
         "of pull-out), 4 the wheel's flight apex. During dwell the soil force shown is the "
         f"reaction holding the wheel; the paper draws zero there. Unit conversions use standard "
-        f"gravity {STANDARD_GRAVITY} m/s^2 (Eq. 31)."
+        f"gravity {STANDARD_GRAVITY} m/s^2 (Eq. 31). Simulated by the fast engine at rtol "
+        f"{scenario.run.rtol:g}; the tests hold the scipy reference engine to the same falls and "
+        "1e-6 agreement."
     )
     return [
         Section("Setup", setup),
