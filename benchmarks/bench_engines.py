@@ -63,10 +63,8 @@ def with_rtol(scenario, rtol):
 
 
 def main():
-    import numba
-
     from softfall import load_scenario, simulate
-    from softfall.batch import simulate_many
+    from softfall.batch import available_cores, simulate_many
     from softfall.fast import FALL_FIELDS, SAMPLE_FIELDS, parameters_of, quadrature, simulate_case
     from softfall.sweep import load_sweep
 
@@ -101,7 +99,7 @@ def main():
     batches = {"paper case x 10,000": pd.DataFrame({"drop_height": np.full(10_000,
                                                                            base.drop_height)}),
                "examples/sweep.toml grid": grid}
-    cores = numba.get_num_threads()
+    cores = available_cores()
     print(f"\nbatch: simulate_many on 10,000 cases, cases/s (best of 3) on 1 and {cores} threads")
     for rtol in (1e-8, 1e-10):
         scenario = with_rtol(base, rtol)
@@ -109,12 +107,11 @@ def main():
         for name, cases in batches.items():
             rates = []
             for threads in (1, cores):
-                numba.set_num_threads(threads)
-                seconds = timed(lambda: simulate_many(scenario, cases), 3, min)  # noqa: B023
+                seconds = timed(lambda: simulate_many(scenario, cases, workers=threads),  # noqa: B023
+                                3, min)
                 rates.append(len(cases) / seconds)
             print(f"  rtol {rtol:g}, {name:<26} {rates[0]:>8,.0f} (1 thread) {rates[1]:>8,.0f} "
                   f"({cores} threads)")
-        numba.set_num_threads(cores)
 
 
 if __name__ == "__main__":

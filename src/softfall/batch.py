@@ -3,8 +3,12 @@
 Cases are a table (DataFrame or dict of arrays) whose columns override a base scenario, named as
 :data:`softfall.fast.PARAMETERS` in SI units (``drop_height``, ``suspension_damping``, ``n``,
 ``k_phi``, ...) or ``force_law``, ``memory``, ``soil_change`` by name. Runs in parallel over all
-cores (numba ``prange``); full time series are not kept.
+cores (the compiled kernel releases the GIL; a thread pool shares out chunks of cases); full
+time series are not kept.
 """
+
+import os
+from concurrent.futures import ThreadPoolExecutor, as_completed
 
 import numpy as np
 import pandas as pd
@@ -83,8 +87,14 @@ def _check_rows(rows, base):
                                  "from the density law")
 
 
-def simulate_many(base, cases, *, chunks: int = 20, progress=None):
-    """Run every case (rows of `cases` overriding `base`) on the fast engine, in parallel.
+def available_cores() -> int:
+    """Cores this process may run on."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+
+
+def simulate_many(base, cases, *, workers: int | None = None, chunks: int = 20, progress=None):
+    """Run every case (rows of `cases` overriding `base`) on the fast engine, in parallel on
+    `workers` threads (default: every available core), in `chunks` pieces of work.
 
     Returns an xarray Dataset with dims ``case`` and ``fall``: the per-fall quantities of
     :data:`softfall.results.FALL_COLUMNS` (units as attributes), per case the number of falls,
@@ -107,11 +117,15 @@ def simulate_many(base, cases, *, chunks: int = 20, progress=None):
     falls = np.full((count, width, len(fast.FALL_FIELDS)), np.nan)
     summary = np.zeros((count, 6))
     bounds = np.linspace(0, count, min(chunks, count) + 1).astype(int)
-    for low, high in zip(bounds[:-1], bounds[1:], strict=True):
-        fast.simulate_batch(rows[low:high], nodes[low:high], weights[low:high], falls[low:high],
-                            summary[low:high])
-        if progress:
-            progress(high / count)
+    # the compiled kernel releases the GIL, so plain threads run chunks side by side
+    with ThreadPoolExecutor(workers or available_cores()) as pool:
+        running = [pool.submit(fast.simulate_rows, rows[low:high], nodes[low:high],
+                               weights[low:high], falls[low:high], summary[low:high])
+                   for low, high in zip(bounds[:-1], bounds[1:], strict=True)]
+        for done, chunk in enumerate(as_completed(running), start=1):
+            chunk.result()
+            if progress:
+                progress(done / len(running))
     return _dataset(cases, falls, summary, xr)
 
 

@@ -62,6 +62,15 @@ def main():
     """Predict what happens when a rover's wheel falls onto soft soil, again and again."""
 
 
+def load_fast_engine() -> None:
+    """Load the compiled engine, saying so: the first run after installing compiles it."""
+    from .fast import load_engine
+
+    with errors.status("loading the compiled engine (the first time after installing, this "
+                       "compiles it: about a minute)"):
+        load_engine()
+
+
 def fall_table(falls, title: str) -> Table:
     """The per-fall table as a rich Table, in readable units."""
     table = Table(title=title, title_justify="left")
@@ -93,6 +102,8 @@ def run(scenario, out_dir, force, engine):
     from .simulate import simulate
 
     loaded = load_scenario(scenario)
+    if engine == "fast":
+        load_fast_engine()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         result = simulate(loaded, engine=engine)
@@ -130,7 +141,8 @@ def paper(scenario_path, out_dir, force):
         task = bar.add_task("paper report", total=1.0)
         report = build_report(scenario_path, out_dir, force=force,
                               progress=lambda what, done: bar.update(task, completed=done,
-                                                                     description=what))
+                                                                     description=what),
+                              before_run=load_fast_engine)
     console.print(f"wrote {report} (open it in a browser), {out_dir / 'report.md'}, and the "
                   f"data of every figure and table under {out_dir}", highlight=False)
 
@@ -150,7 +162,7 @@ def sweep(spec, out_dir, force):
     with Progress(BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), console=errors) as bar:
         task = bar.add_task("cases", total=100)
         dataset, written = run_sweep(spec, out_dir, force=force, progress=lambda done: bar.update(
-            task, completed=100 * done))
+            task, completed=100 * done), before_run=load_fast_engine)
     failed = int((dataset["error"] > 0).sum())
     console.print(f"{dataset.sizes['case']} cases, {failed} stopped on an error; wrote "
                   + ", ".join(str(p) for p in written), highlight=False)

@@ -16,13 +16,13 @@ What differs from the reference engine is only how the equations are solved:
   stepped over.
 
 One case is one call of :func:`simulate_case` on a row of parameters (:data:`PARAMETERS`);
-:func:`simulate_batch` runs many rows in parallel over all cores.
+:func:`simulate_rows` runs many rows without the GIL, for threads to share out.
 """
 
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 from scipy.integrate._ivp import dop853_coefficients as _dop853
 
 #: Row layout of a case's parameters (SI; options as codes).
@@ -68,7 +68,7 @@ SERIES_DETAIL = 4
 #: its force law, the closed forms, events, samples, the dense output) are inlined: as calls,
 #: each array passed costs atomic reference-count updates, which took about half of the run time
 #: (and contended between threads in a batch). Inlining makes the compile longer (~40 s, once).
-COMPILED = dict(cache=True, error_model="numpy")
+COMPILED = dict(cache=True, nogil=True, error_model="numpy")
 
 # Dormand-Prince 8(5,3), the method of the reference engine (scipy's DOP853): its coefficient
 # tables are taken from scipy as data, so that both engines integrate with the same method.
@@ -833,22 +833,34 @@ def simulate_case(p, nodes, weights, falls, samples):
     return count, termination, error, flags, audit[0] / audit[1], n_samples, needed, y[4]
 
 
-@njit(parallel=True, **COMPILED)
-def simulate_batch(parameters, nodes, weights, falls, summary):
-    """Run every row of `parameters` in parallel; fills `falls` (cases x max_falls x fields)
-    and `summary` (cases x 6: falls, termination, error, flags, residual, final soil work)."""
-    for case in prange(parameters.shape[0]):
-        # private copies: views would share their parent's reference count between threads
-        own_falls = np.empty(falls.shape[1:])
-        result = simulate_case(parameters[case].copy(), nodes[case].copy(),
-                               weights[case].copy(), own_falls,
-                               np.empty((0, len(SAMPLE_FIELDS))))
-        falls[case] = own_falls
+@njit(**COMPILED)
+def simulate_rows(parameters, nodes, weights, falls, summary):
+    """Run every row of `parameters` in turn, without the GIL (so that threads run rows side by
+    side); fills `falls` (cases x max_falls x fields) and `summary` (cases x 6: falls,
+    termination, error, flags, residual, final soil work)."""
+    empty = np.empty((0, len(SAMPLE_FIELDS)))
+    for case in range(parameters.shape[0]):
+        result = simulate_case(parameters[case], nodes[case], weights[case], falls[case], empty)
         summary[case, 0], summary[case, 1], summary[case, 2] = result[0], result[1], result[2]
         summary[case, 3], summary[case, 4], summary[case, 5] = result[3], result[4], result[7]
 
 
 # --- the Python side -------------------------------------------------------------------------
+
+
+def load_engine() -> None:
+    """Load the compiled engine from the disk cache (the first time: compile it, ~40 s) by
+    running a few microseconds of the bundled paper scenario."""
+    from pathlib import Path
+
+    from .scenario import load_scenario
+
+    scenario = load_scenario(Path(__file__).parent / "data" / "scenarios" / "paper.toml")
+    row = parameters_of(scenario)
+    row[P["t_end"]] = 1e-6
+    nodes, weights = quadrature(scenario.soil.n, scenario.options.force_law)
+    simulate_rows(row[None, :], nodes[None, :], weights[None, :],
+                  np.empty((1, scenario.run.max_falls, len(FALL_FIELDS))), np.empty((1, 6)))
 
 
 def quadrature(n: float, law: str):

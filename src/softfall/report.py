@@ -346,10 +346,11 @@ def refuse_clobber(out_dir: Path, force: bool) -> tuple[Path, Path]:
 
 
 def build_report(scenario_path, out_dir, *, force=False, heights=GRID_HEIGHTS,
-                 gravities=GRID_GRAVITIES, progress=None) -> Path:
+                 gravities=GRID_GRAVITIES, progress=None, before_run=None) -> Path:
     """Run the study of `scenario_path` and write the report into `out_dir`; returns the HTML.
 
-    `progress`, if given, is called as ``progress(description, fraction_done)``.
+    `progress`, if given, is called as ``progress(description, fraction_done)``; `before_run`
+    once the inputs are checked.
     """
     out_dir = Path(out_dir)
     html_path, markdown_path = refuse_clobber(out_dir, force)
@@ -358,6 +359,8 @@ def build_report(scenario_path, out_dir, *, force=False, heights=GRID_HEIGHTS,
         raise SoftfallInputError(
             f"model.soil_change = 'none' in {str(scenario_path)!r}: the paper's study compares "
             "constant with changing soil; give 'density-law' or 'reece'")
+    if before_run:
+        before_run()
     total = 4 + 3 + 3 + len(heights) * len(gravities) + 1
     done = [0]
 

@@ -107,8 +107,9 @@ def heatmap(dataset, x, y):
     return figure
 
 
-def run_sweep(path, out_dir, force=False, progress=None):
-    """Run a sweep spec; writes ``sweep.nc`` (NetCDF) and ``heatmap.png``. Returns the paths."""
+def run_sweep(path, out_dir, force=False, progress=None, before_run=None):
+    """Run a sweep spec; writes ``sweep.nc`` (NetCDF) and ``heatmap.png``. Returns the dataset
+    and the paths. `before_run`, if given, is called once the inputs are checked."""
     from .batch import simulate_many
 
     out_dir = Path(out_dir)
@@ -118,6 +119,8 @@ def run_sweep(path, out_dir, force=False, progress=None):
             raise SoftfallInputError(f"output {str(target)!r} exists; refusing to overwrite "
                                      "(use --force)")
     base, cases, plot = load_sweep(path)
+    if before_run:
+        before_run()
     dataset = simulate_many(base, cases, progress=progress)
     out_dir.mkdir(parents=True, exist_ok=True)
     for column in cases.columns:  # NetCDF wants plain types for coordinates
