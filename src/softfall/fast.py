@@ -365,7 +365,8 @@ def _interior_samples(mode, t0, ta, tb, y_start, p, surface, count, impact, e0, 
                       n_samples, state):
     """When a series is recorded, SERIES_DETAIL - 1 evenly spaced states inside the closed-form
     piece [ta, tb] of a dwell (mode 1) or a flight (mode 2) starting at t0 from y_start, so that
-    plots of the series are smooth. Returns (samples recorded, samples needed)."""
+    plots of the series are smooth. Returns the samples recorded so far and how many this
+    piece adds to those needed."""
     if samples.shape[0] == 0:
         return n_samples, 0
     for k in range(1, SERIES_DETAIL):

@@ -484,7 +484,7 @@ class _ReferenceRun:
         return pd.concat(pieces, ignore_index=True)
 
 
-ENGINES = ("reference", "fast")
+ENGINES = ("fast", "reference")
 
 
 def simulate(scenario: Scenario, engine: str = "fast") -> SimulationResult:
