@@ -60,11 +60,12 @@ def disagreement(reference, fast):
 
 
 def test_engines_agree_on_200_random_scenarios():
-    # 1e-6 at rtol 1e-9, as the issue asks. Measured: largest disagreement 9.4e-7, a chain of
-    # Wong's elastic bounces where the reference engine is the one off (9.4e-7 against a run at
-    # rtol 1e-13; the fast engine 1.2e-9). At rtol 1e-8 three such chains differ by 8e-6-1.6e-5,
-    # each engine's own error there being up to that size: long bounce chains amplify errors.
-    compared = refused = 0
+    # 1e-6 at rtol 1e-9, as the issue asks. Measured here: all 199 within 1e-6, the largest
+    # 9.4e-7, a chain of Wong's elastic bounces where the reference engine is the one off (9.4e-7
+    # against a run at rtol 1e-13; the fast engine 1.2e-9). Such chains amplify rounding, which
+    # differs between CPUs (numpy picks its SIMD kernels at run time), so a case over 1e-6 is let
+    # pass only if a tight run shows the fast engine within 1e-6 of it, and at most 3 may.
+    compared, judged_by_tight_run = 0, []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for scenario in random_scenarios(200, seed=7):
@@ -73,15 +74,18 @@ def test_engines_agree_on_200_random_scenarios():
             except SoftfallInputError:
                 with pytest.raises(SoftfallInputError):
                     simulate(scenario, engine="fast")
-                refused += 1
                 continue
             fast = simulate(scenario, engine="fast")
             assert len(fast.falls) == len(reference.falls), scenario
             assert fast.termination == reference.termination, scenario
-            assert disagreement(reference, fast) < 1e-6, scenario
             assert fast.energy_residual < 1e-8
             compared += 1
+            if disagreement(reference, fast) >= 1e-6:
+                tight = replace(scenario, run=replace(scenario.run, rtol=1e-13))
+                assert disagreement(simulate(tight, engine="reference"), fast) < 1e-6, scenario
+                judged_by_tight_run.append(scenario.options.memory)
     assert compared >= 150
+    assert len(judged_by_tight_run) <= 3 and set(judged_by_tight_run) <= {"wong"}
 
 
 def unbounded_dwell(scenario, entry, force_max, duration):
