@@ -115,17 +115,34 @@ def _soil_of_fall(p, fall):
             extrapolated)
 
 
+@njit(**COMPILED, inline="always")
+def _power(x, exponent):
+    """x^exponent for x > 0. The force law is on the integrator's critical path (each stage
+    waits for the last), so the half-integer exponents of n = 0, 1/2, 1, 3/2 are formed from a
+    square root and a product, three times quicker than exp and log."""
+    twice = 2.0 * exponent
+    if twice == 1.0:
+        return math.sqrt(x)
+    if twice == 2.0:
+        return x
+    if twice == 3.0:
+        return x * math.sqrt(x)
+    if twice == 4.0:
+        return x * x
+    return math.exp(exponent * math.log(x))
+
+
 def _force_law(law, s, radius, width, n, pressure_coefficient, k_z, nodes, weights):
     """Soil force [N] at sinkage s [m] by law 0 (Eq. 24), 1 (Eq. 17) or 2 (the arc)."""
     if s <= 0.0:
         return 0.0
     if law == 0:
-        return k_z * math.exp((n + 0.5) * math.log(s))  # s^(n+1/2); exp-log is cheaper than pow
+        return k_z * _power(s, n + 0.5)
     theta_1 = math.acos(1.0 - min(s, radius) / radius)  # past r the run stops at the event
     if theta_1 == 0.0:  # s/r below rounding, as in wheel_force
         return 0.0
     if law == 1:
-        return 2.0 * width * pressure_coefficient * s ** n * s / theta_1
+        return 2.0 * width * pressure_coefficient * _power(s, n + 1.0) / theta_1
     total = 0.0
     for i in range(nodes.size):
         x = nodes[i]
@@ -133,7 +150,7 @@ def _force_law(law, s, radius, width, n, pressure_coefficient, k_z, nodes, weigh
         half_gap = theta_1 * (1.0 - x) / 4.0
         smooth = 2.0 * math.sin(theta_1 * (1.0 + u) / 2.0) * (theta_1 / 4.0) * (
             math.sin(half_gap) / half_gap)
-        total += weights[i] * (radius * smooth) ** n * math.cos(theta_1 * u)
+        total += weights[i] * _power(radius * smooth, n) * math.cos(theta_1 * u)
     return width * radius * pressure_coefficient * theta_1 * total
 
 
