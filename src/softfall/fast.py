@@ -67,7 +67,7 @@ SERIES_DETAIL = 4
 #: Compiled once, cached on disk. The small helpers that take arrays (the right-hand side and
 #: its force law, the closed forms, events, samples, the dense output) are inlined: as calls,
 #: each array passed costs atomic reference-count updates, which took about half of the run time
-#: (and contended between threads in a batch). Inlining makes the compile longer (~40 s, once).
+#: (and contended between threads in a batch). Inlining makes the compile longer (40-60 s, once).
 COMPILED = dict(cache=True, nogil=True, error_model="numpy")
 
 # Dormand-Prince 8(5,3), the method of the reference engine (scipy's DOP853): its coefficient
@@ -867,7 +867,7 @@ def simulate_rows(parameters, nodes, weights, falls, summary):
 
 
 def load_engine() -> None:
-    """Load the compiled engine from the disk cache (the first time: compile it, ~40 s) by
+    """Load the compiled engine from the disk cache (the first time: compile it, about a minute) by
     running a few microseconds of the bundled paper scenario."""
     from pathlib import Path
 
