@@ -159,6 +159,26 @@ def test_fast_engine_finds_short_lift_offs_an_unbounded_solve_ivp_steps_over():
     assert missed >= 1
 
 
+@pytest.mark.parametrize(("drop_height", "damping"), [
+    (0.029696969696969697, 20.202020202020204), (0.13636363636363635, 4.040404040404041)])
+def test_hop_from_a_load_just_past_the_lift_off_threshold(paper, drop_height, damping):
+    # Points of the example sweep's grid where the wheel lifts off the moment it stops sinking,
+    # the load barely past -1e-9 W, and hops by micrometres. The fast engine once took the
+    # hop's start for its apex (the closed form's v_us is rounding there) and, a rounding below
+    # the rut, never touched again: 4 and 6 falls ending at t_end instead of 8.
+    scenario = replace(paper, drop_height=drop_height,
+                       rover=replace(paper.rover, suspension_damping=damping))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        reference = simulate(scenario, engine="reference")
+        fast = simulate(scenario, engine="fast")
+        batch = simulate_many(paper, {"drop_height": [drop_height],
+                                      "suspension_damping": [damping]})
+    assert len(fast.falls) == len(reference.falls) == int(batch["falls"][0]) == 8
+    assert fast.termination == reference.termination == "max_falls"
+    assert disagreement(reference, fast) < 1e-6
+
+
 def test_fast_engine_returns_the_same_result_object(paper):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

@@ -330,7 +330,9 @@ def _root(mode, lo, hi, g_lo, g_hi, y0, h, rcont, p, kind, level, x_eq, rest, pr
     side = 0
     for _ in range(200):
         mid = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
-        if not lo < mid < hi:  # no progress from an end (a piece starting on its boundary)
+        if not lo + tolerance < mid < hi - tolerance:
+            # (almost) no progress from an end, as when a piece starts on its boundary and its
+            # value there was taken as -+1e-300: bisect instead
             mid = 0.5 * (lo + hi)
         _state_at(mode, mid, y0, h, rcont, p, probe)
         g_mid = _event_value(kind, probe, p, level, x_eq, rest)
@@ -753,6 +755,9 @@ def simulate_case(p, nodes, weights, falls, samples):
                 n_samples = _sample(t, y, 0.0, 0.0, PULL_OUT, count, impact, p, e0, audit,
                                     samples, n_samples)
                 needed += 1
+                if not rising and y[1] >= touch_depth:
+                    landed = True  # a highest point not above the touch depth touches there
+                    break
                 y_start[:] = y
                 while fired < 0 and t0 + ta < t_end:
                     tb = min(ta + flight_step, t_end - t0)
