@@ -380,25 +380,28 @@ def _soil_record(row, soil):
 
 
 @njit(**COMPILED)
-def _interior_samples(mode, t0, ta, tb, y_start, p, surface, count, impact, e0, audit, samples,
-                      n_samples, state):
-    """When a series is recorded, SERIES_DETAIL - 1 evenly spaced states inside the closed-form
-    piece [ta, tb] of a dwell (mode 1) or a flight (mode 2) starting at t0 from y_start, so that
-    plots of the series are smooth. Returns the samples recorded so far and how many this
-    piece adds to those needed."""
-    if samples.shape[0] == 0:
-        return n_samples, 0
-    for k in range(1, SERIES_DETAIL):
-        x = ta + (tb - ta) * k / SERIES_DETAIL
+def _closed_form_samples(mode, t0, ta, tb, y_start, y_end, p, surface, count, impact, e0, audit,
+                         samples, n_samples, state):
+    """Samples of the closed-form piece [ta, tb] of a dwell (mode 1) or a flight (mode 2) that
+    started at t0 from y_start: its end state y_end, and, when a series is recorded,
+    SERIES_DETAIL - 1 evenly spaced states inside it, so that plots of the series are smooth.
+    Returns the samples recorded so far and how many this piece adds to those needed."""
+    inside = SERIES_DETAIL - 1 if samples.shape[0] > 0 else 0
+    for k in range(1, inside + 2):
+        x, point = tb, y_end
+        if k <= inside:
+            x, point = ta + (tb - ta) * k / SERIES_DETAIL, state
+            if mode == 1:
+                _dwell_state(x, y_start, p, state)
+            else:
+                _flight_state(x, y_start, p, state)
         if mode == 1:
-            _dwell_state(x, y_start, p, state)
-            force, sinkage, stage = _load(state, p), max(state[1] - surface, 0.0), DWELL
+            force, sinkage, stage = _load(point, p), max(point[1] - surface, 0.0), DWELL
         else:
-            _flight_state(x, y_start, p, state)
             force, sinkage, stage = 0.0, 0.0, PULL_OUT
-        n_samples = _sample(t0 + x, state, force, sinkage, stage, count, impact, p, e0, audit,
+        n_samples = _sample(t0 + x, point, force, sinkage, stage, count, impact, p, e0, audit,
                             samples, n_samples)
-    return n_samples, SERIES_DETAIL - 1
+    return n_samples, inside + 1
 
 
 @njit(**COMPILED)
@@ -714,13 +717,11 @@ def simulate_case(p, nodes, weights, falls, samples):
                     _dwell_state(t_stop, y_start, p, y)
                 else:
                     y[:] = probe
-                n_samples, extra = _interior_samples(1, t0, ta, t_stop, y_start, p, surface,
-                                                     count, impact, e0, audit, samples,
-                                                     n_samples, trial)
+                n_samples, added = _closed_form_samples(1, t0, ta, t_stop, y_start, y, p,
+                                                        surface, count, impact, e0, audit,
+                                                        samples, n_samples, trial)
                 t = t0 + t_stop
-                n_samples = _sample(t, y, _load(y, p), max(y[1] - surface, 0.0), stage, count,
-                                    impact, p, e0, audit, samples, n_samples)
-                needed += 1 + extra
+                needed += added
                 ta = t_stop
                 for i in range(3):
                     ga[i] = gb[i]
@@ -797,13 +798,11 @@ def simulate_case(p, nodes, weights, falls, samples):
                         _flight_state(t_stop, y_start, p, y)
                     else:
                         y[:] = probe
-                    n_samples, extra = _interior_samples(2, t0, ta, t_stop, y_start, p, surface,
-                                                         count, impact, e0, audit, samples,
-                                                         n_samples, trial)
+                    n_samples, added = _closed_form_samples(2, t0, ta, t_stop, y_start, y, p,
+                                                            surface, count, impact, e0, audit,
+                                                            samples, n_samples, trial)
                     t = t0 + t_stop
-                    n_samples = _sample(t, y, 0.0, 0.0, PULL_OUT, count, impact, p, e0, audit,
-                                        samples, n_samples)
-                    needed += 1 + extra
+                    needed += added
                     ta = t_stop
                 if fired < 0:
                     break  # t_end
