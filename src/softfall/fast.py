@@ -379,7 +379,7 @@ def _soil_record(row, soil):
                                                             soil[3], soil[4])
 
 
-@njit(**COMPILED)
+@njit(**COMPILED, inline="always")
 def _closed_form_samples(mode, t0, ta, tb, y_start, y_end, p, surface, count, impact, e0, audit,
                          samples, n_samples, state):
     """Samples of the closed-form piece [ta, tb] of a dwell (mode 1) or a flight (mode 2) that
