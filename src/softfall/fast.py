@@ -119,7 +119,7 @@ def _soil_of_fall(p, fall):
 def _power(x, exponent):
     """x^exponent for x > 0. The force law is on the integrator's critical path (each stage
     waits for the last), so the half-integer exponents of n = 0, 1/2, 1, 3/2 are formed from a
-    square root and a product, three times quicker than exp and log."""
+    square root and a product, about 2.5 times quicker than exp and log."""
     twice = 2.0 * exponent
     if twice == 1.0:
         return math.sqrt(x)
@@ -380,15 +380,22 @@ def _soil_record(row, soil):
 
 
 @njit(**COMPILED, inline="always")
-def _closed_form_samples(mode, t0, ta, tb, y_start, y_end, p, surface, count, impact, e0, audit,
-                         samples, n_samples, state):
-    """Samples of the closed-form piece [ta, tb] of a dwell (mode 1) or a flight (mode 2) that
-    started at t0 from y_start: its end state y_end, and, when a series is recorded,
-    SERIES_DETAIL - 1 evenly spaced states inside it, so that plots of the series are smooth.
-    Returns the samples recorded so far and how many this piece adds to those needed."""
+def _end_closed_form_piece(mode, fired, t0, ta, tb, y_start, probe, y, p, surface, count, impact,
+                           e0, audit, samples, n_samples, state):
+    """End the closed-form piece [ta, tb] of a dwell (mode 1) or a flight (mode 2) that started
+    at t0 from y_start: y becomes its end state (`probe`, already at tb, unless an event `fired`
+    earlier), which is sampled, with SERIES_DETAIL - 1 evenly spaced states inside the piece
+    when a series is recorded, so that plots of it are smooth. Returns the samples recorded so
+    far and how many this piece adds to those needed."""
+    if fired < 0:
+        y[:] = probe
+    elif mode == 1:
+        _dwell_state(tb, y_start, p, y)
+    else:
+        _flight_state(tb, y_start, p, y)
     inside = SERIES_DETAIL - 1 if samples.shape[0] > 0 else 0
     for k in range(1, inside + 2):
-        x, point = tb, y_end
+        x, point = tb, y
         if k <= inside:
             x, point = ta + (tb - ta) * k / SERIES_DETAIL, state
             if mode == 1:
@@ -713,13 +720,9 @@ def simulate_case(p, nodes, weights, falls, samples):
                     if hi < best:
                         best, fired = hi, candidate
                 t_stop = best if fired >= 0 else tb
-                if fired >= 0:
-                    _dwell_state(t_stop, y_start, p, y)
-                else:
-                    y[:] = probe
-                n_samples, added = _closed_form_samples(1, t0, ta, t_stop, y_start, y, p,
-                                                        surface, count, impact, e0, audit,
-                                                        samples, n_samples, trial)
+                n_samples, added = _end_closed_form_piece(1, fired, t0, ta, t_stop, y_start,
+                                                          probe, y, p, surface, count, impact,
+                                                          e0, audit, samples, n_samples, trial)
                 t = t0 + t_stop
                 needed += added
                 ta = t_stop
@@ -794,13 +797,10 @@ def simulate_case(p, nodes, weights, falls, samples):
                                            trial[1] - touch_depth, y_start, 0.0, rcont, p, 1,
                                            touch_depth, x_eq, rest, trial, 1e-15 * max(1.0, t0))
                             fired = 0
-                    if fired >= 0:
-                        _flight_state(t_stop, y_start, p, y)
-                    else:
-                        y[:] = probe
-                    n_samples, added = _closed_form_samples(2, t0, ta, t_stop, y_start, y, p,
-                                                            surface, count, impact, e0, audit,
-                                                            samples, n_samples, trial)
+                    n_samples, added = _end_closed_form_piece(2, fired, t0, ta, t_stop,
+                                                              y_start, probe, y, p, surface,
+                                                              count, impact, e0, audit, samples,
+                                                              n_samples, trial)
                     t = t0 + t_stop
                     needed += added
                     ta = t_stop
