@@ -60,9 +60,15 @@ STANDARD_GRAVITY = 9.80665
 DENSITY_LOW, DENSITY_HIGH = 1500.0, 1800.0
 STEP_FRACTION = 1.0 / 20.0
 LOAD_TOLERANCE = 1e-9  # as the reference engine's
-#: A recorded series has this many samples per closed-form piece (flight, dwell), so that it
-#: plots smoothly; the engine itself needs only the piece's ends.
+#: The value an event function is given at the start of a piece that starts on its boundary
+#: (where it is zero, or rounding): the piece is not past it yet.
+STAND_IN = 1e-300
+#: A recorded series has this many samples per twentieth of the closed-form oscillator's period
+#: (flight, dwell), so that it plots smoothly; the engine itself needs only the pieces' ends.
 SERIES_DETAIL = 4
+#: A dwell piece spans at most this fraction of half the damped period, which is the spacing of
+#: the load's turns (so that each piece holds at most one turn).
+DWELL_FRACTION = 0.9
 
 #: Compiled once, cached on disk. The small helpers that take arrays (the right-hand side and
 #: its force law, the closed forms, events, samples, the dense output) are inlined: as calls,
@@ -167,11 +173,14 @@ def _oscillator(t, x0, w0, alpha, omega_squared):
 
     ``x = e^(-alpha t) [x0 C + (w0 + alpha x0) S]``, ``x' = e^(-alpha t) [w0 C - (alpha w0 +
     omega^2 x0) S]`` with C, S the cos/sin (or cosh/sinh) pair of ``beta^2 = |omega^2 -
-    alpha^2|``, ``S = sin(beta t)/beta``; exact through critical damping.
+    alpha^2|``, ``S = sin(beta t)/beta``; exact through critical damping, and without overflow
+    over long overdamped pieces (past beta t = 20, cosh = sinh = e^(beta t)/2 to double
+    precision, which is folded into the decay).
     """
     difference = omega_squared - alpha * alpha
     beta = math.sqrt(abs(difference))
     phase = beta * t
+    decay = math.exp(-alpha * t)
     if phase < 1e-4:
         series = phase * phase
         sign = 1.0 if difference > 0 else -1.0
@@ -179,9 +188,11 @@ def _oscillator(t, x0, w0, alpha, omega_squared):
         s = t * (1.0 - sign * series / 6.0)
     elif difference > 0:
         c, s = math.cos(phase), math.sin(phase) / beta
-    else:
+    elif phase < 20.0:
         c, s = math.cosh(phase), math.sinh(phase) / beta
-    decay = math.exp(-alpha * t)
+    else:
+        decay, c = 1.0, 0.5 * math.exp(phase - alpha * t)
+        s = c / beta
     return (decay * (x0 * c + (w0 + alpha * x0) * s),
             decay * (w0 * c - (alpha * w0 + omega_squared * x0) * s))
 
@@ -307,7 +318,7 @@ def _event_value(kind, y, p, level, x_eq, rest):
     return rest[2] - energy
 
 
-@njit(**COMPILED)
+@njit(**COMPILED, inline="always")
 def _state_at(mode, x, y0, h, rcont, p, out):
     """State at `x`: dense output at theta = x of a step h (mode 0), or x seconds into a dwell
     (mode 1) or a flight (mode 2) from y0."""
@@ -319,7 +330,7 @@ def _state_at(mode, x, y0, h, rcont, p, out):
         _flight_state(x, y0, p, out)
 
 
-@njit(**COMPILED)
+@njit(**COMPILED, inline="always")
 def _root(mode, lo, hi, g_lo, g_hi, y0, h, rcont, p, kind, level, x_eq, rest, probe,
           tolerance):
     """Illinois method for the event (kind, level) between lo and hi, where it changes sign.
@@ -328,12 +339,22 @@ def _root(mode, lo, hi, g_lo, g_hi, y0, h, rcont, p, kind, level, x_eq, rest, pr
     counts as not yet crossed, so a piece that starts on its boundary finds the crossing inside.
     """
     side = 0
+    nudge = True
     for _ in range(200):
         mid = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
         if not lo + tolerance < mid < hi - tolerance:
-            # (almost) no progress from an end, as when a piece starts on its boundary and its
-            # value there was taken as -+1e-300: bisect instead
-            mid = 0.5 * (lo + hi)
+            # the secant stalls at an end whose value is (nearly) zero: a point a tolerance
+            # inside it closes the bracket if the root is that close; if it did not, or if the
+            # end is a piece's start on its boundary (value STAND_IN, not to be taken for the
+            # event), bisect
+            near_lo = mid < 0.5 * (lo + hi)
+            if nudge and abs(g_lo if near_lo else g_hi) > STAND_IN:
+                mid = lo + tolerance if near_lo else hi - tolerance
+                nudge = False
+            else:
+                mid = 0.5 * (lo + hi)
+        else:
+            nudge = True
         _state_at(mode, mid, y0, h, rcont, p, probe)
         g_mid = _event_value(kind, probe, p, level, x_eq, rest)
         if g_mid != 0.0 and (g_mid > 0) == (g_hi > 0):  # a zero counts as not yet crossed
@@ -380,24 +401,24 @@ def _soil_record(row, soil):
 
 
 @njit(**COMPILED, inline="always")
-def _end_closed_form_piece(mode, fired, t0, ta, tb, y_start, probe, y, p, surface, count, impact,
-                           e0, audit, samples, n_samples, state):
+def _end_closed_form_piece(mode, fired, t0, ta, tb, resolution, y_start, probe, y, p, surface,
+                           count, impact, e0, audit, samples, n_samples, state):
     """End the closed-form piece [ta, tb] of a dwell (mode 1) or a flight (mode 2) that started
     at t0 from y_start: y becomes its end state (`probe`, already at tb, unless an event `fired`
-    earlier), which is sampled, with SERIES_DETAIL - 1 evenly spaced states inside the piece
-    when a series is recorded, so that plots of it are smooth. Returns the samples recorded so
-    far and how many this piece adds to those needed."""
+    earlier), which is sampled, with evenly spaced states inside the piece when a series is
+    recorded (SERIES_DETAIL per `resolution` of its length), so that plots of it are smooth.
+    Returns the samples recorded so far and how many this piece adds to those needed."""
     if fired < 0:
         y[:] = probe
     elif mode == 1:
         _dwell_state(tb, y_start, p, y)
     else:
         _flight_state(tb, y_start, p, y)
-    inside = SERIES_DETAIL - 1 if samples.shape[0] > 0 else 0
-    for k in range(1, inside + 2):
+    parts = SERIES_DETAIL * math.ceil((tb - ta) / resolution) if samples.shape[0] > 0 else 1
+    for k in range(1, parts + 1):
         x, point = tb, y
-        if k <= inside:
-            x, point = ta + (tb - ta) * k / SERIES_DETAIL, state
+        if k < parts:
+            x, point = ta + (tb - ta) * k / parts, state
             if mode == 1:
                 _dwell_state(x, y_start, p, state)
             else:
@@ -408,7 +429,7 @@ def _end_closed_form_piece(mode, fired, t0, ta, tb, y_start, probe, y, p, surfac
             force, sinkage, stage = 0.0, 0.0, PULL_OUT
         n_samples = _sample(t0 + x, point, force, sinkage, stage, count, impact, p, e0, audit,
                             samples, n_samples)
-    return n_samples, inside + 1
+    return n_samples, parts
 
 
 @njit(**COMPILED)
@@ -439,9 +460,15 @@ def simulate_case(p, nodes, weights, falls, samples):
     tangent = (n + 0.5) * soil[6] * s_static ** (n - 0.5)
     omega_squared = max(omega_squared, tangent / m_us)
     max_step = STEP_FRACTION * 2.0 * math.pi / math.sqrt(omega_squared)
-    # closed-form stages only need their own oscillator's period to see every crossing
+    # closed-form stages: pieces as long as their events allow (see the loops), at least the
+    # twentieths of their oscillators' periods (also the resolution of a recorded series)
     flight_step = STEP_FRACTION * 2.0 * math.pi / math.sqrt(k_s * (1.0 / m_s + 1.0 / m_us))
     dwell_step = STEP_FRACTION * 2.0 * math.pi / math.sqrt(k_s / m_s)
+    # in dwell the load and its rate solve the sprung mass's damped oscillator equation, so the
+    # rate's zeros (the load's turns) are half a damped period apart; overdamped, at most one
+    damped = k_s / m_s - (p[3] / (2.0 * m_s)) ** 2
+    dwell_piece = DWELL_FRACTION * math.pi / math.sqrt(damped) if damped > 0.0 else math.inf
+    total, reduced = m_s + m_us, m_s * m_us / (m_s + m_us)
 
     y = np.array([0.0, 0.0, v0, v0, 0.0, 0.0])
     trial = np.empty(6)
@@ -565,7 +592,7 @@ def simulate_case(p, nodes, weights, falls, samples):
                     g0 = _event_value(kind, y, p, level, x_eq, rest)
                     g1 = _event_value(kind, y_new, p, level, x_eq, rest)
                     if g0 == 0.0 and first_step:
-                        g0 = -direction * 1e-300  # a piece starts on its boundary, not past it
+                        g0 = -direction * STAND_IN  # a piece starts on its boundary, not past it
                     crossed = (g0 < 0.0 <= g1) if direction > 0 else (g0 > 0.0 >= g1)
                     if not crossed:
                         continue
@@ -691,12 +718,12 @@ def simulate_case(p, nodes, weights, falls, samples):
             # intervals are cut at the turns of the load, so that L is monotone in each
             rising = _event_value(5, y, p, 0.0, x_eq, rest) > 0
             while fired < 0 and t0 + ta < t_end:
-                tb = min(ta + dwell_step, t_end - t0)
+                tb = min(ta + max(dwell_step, dwell_piece), t_end - t0)
                 _dwell_state(tb, y_start, p, probe)
                 rate_a = _event_value(5, y, p, 0.0, x_eq, rest)
                 rate_b = _event_value(5, probe, p, 0.0, x_eq, rest)
                 if ta == 0.0 or (rate_a > 0) != rising:
-                    rate_a = 1e-300 if rising else -1e-300  # starts on (or just past) a turn
+                    rate_a = STAND_IN if rising else -STAND_IN  # starts on (or just past) a turn
                 turned = (rate_b <= 0.0) if rising else (rate_b >= 0.0)
                 if turned:
                     tb = _root(1, ta, tb, rate_a, rate_b, y_start, 0.0, rcont, p, 5, 0.0, x_eq,
@@ -720,9 +747,10 @@ def simulate_case(p, nodes, weights, falls, samples):
                     if hi < best:
                         best, fired = hi, candidate
                 t_stop = best if fired >= 0 else tb
-                n_samples, added = _end_closed_form_piece(1, fired, t0, ta, t_stop, y_start,
-                                                          probe, y, p, surface, count, impact,
-                                                          e0, audit, samples, n_samples, trial)
+                n_samples, added = _end_closed_form_piece(1, fired, t0, ta, t_stop, dwell_step,
+                                                          y_start, probe, y, p, surface, count,
+                                                          impact, e0, audit, samples, n_samples,
+                                                          trial)
                 t = t0 + t_stop
                 needed += added
                 ta = t_stop
@@ -764,7 +792,20 @@ def simulate_case(p, nodes, weights, falls, samples):
                     break
                 y_start[:] = y
                 while fired < 0 and t0 + ta < t_end:
-                    tb = min(ta + flight_step, t_end - t0)
+                    # the wheel's speed is the centre of mass's, g t + const, less at most
+                    # `swing` from the suspension's oscillation (whose energy only decays):
+                    # while the centre's speed is farther than that from 0, v_us keeps its sign
+                    # and z_us is monotone, so a piece's ends show its events
+                    centre = (m_s * y[2] + m_us * y[3]) / total
+                    relative = y[2] - y[3]
+                    swing = (1.0 + 1e-6) * m_s / total * math.sqrt(
+                        relative * relative + k_s / reduced * (y[0] - y[1]) ** 2)
+                    piece = flight_step
+                    if centre > swing:
+                        piece = math.inf
+                    elif centre < -swing:
+                        piece = max(piece, (-swing - centre) / g)
+                    tb = min(ta + piece, t_end - t0)
                     _flight_state(tb, y_start, p, probe)
                     best = 1e300
                     for candidate in range(2):
@@ -779,7 +820,7 @@ def simulate_case(p, nodes, weights, falls, samples):
                         g_a = _event_value(kind, y, p, level, x_eq, rest)
                         g_b = _event_value(kind, probe, p, level, x_eq, rest)
                         if g_a == 0.0 and ta == 0.0:
-                            g_a = -direction * 1e-300  # a piece starts on its boundary
+                            g_a = -direction * STAND_IN  # a piece starts on its boundary
                         crossed = (g_a < 0.0 <= g_b) if direction > 0 else (g_a > 0.0 >= g_b)
                         if not crossed:
                             continue
@@ -798,9 +839,9 @@ def simulate_case(p, nodes, weights, falls, samples):
                                            touch_depth, x_eq, rest, trial, 1e-15 * max(1.0, t0))
                             fired = 0
                     n_samples, added = _end_closed_form_piece(2, fired, t0, ta, t_stop,
-                                                              y_start, probe, y, p, surface,
-                                                              count, impact, e0, audit, samples,
-                                                              n_samples, trial)
+                                                              flight_step, y_start, probe, y, p,
+                                                              surface, count, impact, e0, audit,
+                                                              samples, n_samples, trial)
                     t = t0 + t_stop
                     needed += added
                     ta = t_stop
