@@ -348,7 +348,8 @@ def _root(mode, lo, hi, g_lo, g_hi, y0, h, rcont, p, kind, level, x_eq, rest, pr
             # end is a piece's start on its boundary (value STAND_IN, not to be taken for the
             # event), bisect
             near_lo = mid < 0.5 * (lo + hi)
-            if nudge and abs(g_lo if near_lo else g_hi) > STAND_IN:
+            end = abs(g_lo if near_lo else g_hi)
+            if nudge and (end == 0.0 or end > STAND_IN):
                 mid = lo + tolerance if near_lo else hi - tolerance
                 nudge = False
             else:
@@ -401,35 +402,50 @@ def _soil_record(row, soil):
 
 
 @njit(**COMPILED, inline="always")
-def _end_closed_form_piece(mode, fired, t0, ta, tb, resolution, y_start, probe, y, p, surface,
-                           count, impact, e0, audit, samples, n_samples, state):
-    """End the closed-form piece [ta, tb] of a dwell (mode 1) or a flight (mode 2) that started
-    at t0 from y_start: y becomes its end state (`probe`, already at tb, unless an event `fired`
-    earlier), which is sampled, with evenly spaced states inside the piece when a series is
-    recorded (SERIES_DETAIL per `resolution` of its length), so that plots of it are smooth.
-    Returns the samples recorded so far and how many this piece adds to those needed."""
+def _sample_closed_form(mode, t, state, p, surface, count, impact, e0, audit, samples, n_samples):
+    """Sample a state of a dwell (mode 1) or a flight (mode 2)."""
+    if mode == 1:
+        return _sample(t, state, _load(state, p), max(state[1] - surface, 0.0), DWELL, count,
+                       impact, p, e0, audit, samples, n_samples)
+    return _sample(t, state, 0.0, 0.0, PULL_OUT, count, impact, p, e0, audit, samples, n_samples)
+
+
+@njit(**COMPILED)
+def _interior_samples(mode, t0, ta, tb, resolution, y_start, p, surface, count, impact, e0, audit,
+                      samples, n_samples, state):
+    """Record evenly spaced states inside the closed-form piece [ta, tb] of a dwell (mode 1) or
+    a flight (mode 2) that started at t0 from y_start, SERIES_DETAIL per `resolution` of its
+    length, so that plots of it are smooth (the engine needs only its ends). Returns the
+    samples recorded so far and how many this piece adds to those needed."""
+    parts = SERIES_DETAIL * math.ceil((tb - ta) / resolution)
+    for k in range(1, parts):
+        x = ta + (tb - ta) * k / parts
+        if mode == 1:
+            _dwell_state(x, y_start, p, state)
+        else:
+            _flight_state(x, y_start, p, state)
+        n_samples = _sample_closed_form(mode, t0 + x, state, p, surface, count, impact, e0,
+                                        audit, samples, n_samples)
+    return n_samples, parts - 1
+
+
+@njit(**COMPILED, inline="always")
+def _end_closed_form_piece(mode, fired, t0, tb, y_start, probe, y, p, surface, count, impact,
+                           e0, audit, samples, n_samples):
+    """End the closed-form piece at tb of a dwell (mode 1) or a flight (mode 2) that started at
+    t0 from y_start: y becomes its end state (`probe`, already at tb, unless an event `fired`
+    earlier), which is sampled. (Loop-free, and so are the helpers it inlines: there, numba
+    drops the reference counts of the arrays passed, which in a loop cost about a fifth of a
+    run.)"""
     if fired < 0:
-        y[:] = probe
+        y[0], y[1], y[2], y[3], y[4], y[5] = probe[0], probe[1], probe[2], probe[3], probe[4], \
+            probe[5]
     elif mode == 1:
         _dwell_state(tb, y_start, p, y)
     else:
         _flight_state(tb, y_start, p, y)
-    parts = SERIES_DETAIL * math.ceil((tb - ta) / resolution) if samples.shape[0] > 0 else 1
-    for k in range(1, parts + 1):
-        x, point = tb, y
-        if k < parts:
-            x, point = ta + (tb - ta) * k / parts, state
-            if mode == 1:
-                _dwell_state(x, y_start, p, state)
-            else:
-                _flight_state(x, y_start, p, state)
-        if mode == 1:
-            force, sinkage, stage = _load(point, p), max(point[1] - surface, 0.0), DWELL
-        else:
-            force, sinkage, stage = 0.0, 0.0, PULL_OUT
-        n_samples = _sample(t0 + x, point, force, sinkage, stage, count, impact, p, e0, audit,
-                            samples, n_samples)
-    return n_samples, parts
+    return _sample_closed_form(mode, t0 + tb, y, p, surface, count, impact, e0, audit, samples,
+                               n_samples)
 
 
 @njit(**COMPILED)
@@ -747,12 +763,16 @@ def simulate_case(p, nodes, weights, falls, samples):
                     if hi < best:
                         best, fired = hi, candidate
                 t_stop = best if fired >= 0 else tb
-                n_samples, added = _end_closed_form_piece(1, fired, t0, ta, t_stop, dwell_step,
-                                                          y_start, probe, y, p, surface, count,
-                                                          impact, e0, audit, samples, n_samples,
-                                                          trial)
+                if samples.shape[0] > 0:
+                    n_samples, added = _interior_samples(1, t0, ta, t_stop, dwell_step, y_start,
+                                                         p, surface, count, impact, e0, audit,
+                                                         samples, n_samples, trial)
+                    needed += added
+                n_samples = _end_closed_form_piece(1, fired, t0, t_stop, y_start, probe, y, p,
+                                                   surface, count, impact, e0, audit, samples,
+                                                   n_samples)
                 t = t0 + t_stop
-                needed += added
+                needed += 1
                 ta = t_stop
                 for i in range(3):
                     ga[i] = gb[i]
@@ -838,12 +858,16 @@ def simulate_case(p, nodes, weights, falls, samples):
                                            trial[1] - touch_depth, y_start, 0.0, rcont, p, 1,
                                            touch_depth, x_eq, rest, trial, 1e-15 * max(1.0, t0))
                             fired = 0
-                    n_samples, added = _end_closed_form_piece(2, fired, t0, ta, t_stop,
-                                                              flight_step, y_start, probe, y, p,
-                                                              surface, count, impact, e0, audit,
-                                                              samples, n_samples, trial)
+                    if samples.shape[0] > 0:
+                        n_samples, added = _interior_samples(2, t0, ta, t_stop, flight_step,
+                                                             y_start, p, surface, count, impact,
+                                                             e0, audit, samples, n_samples, trial)
+                        needed += added
+                    n_samples = _end_closed_form_piece(2, fired, t0, t_stop, y_start, probe, y,
+                                                       p, surface, count, impact, e0, audit,
+                                                       samples, n_samples)
                     t = t0 + t_stop
-                    needed += added
+                    needed += 1
                     ta = t_stop
                 if fired < 0:
                     break  # t_end
