@@ -228,6 +228,13 @@ def _dwell_state(t, y0, p, out):
                                                                     - y_rel * y_rel))
 
 
+@njit(**COMPILED, inline="always")
+def _inverse_eighth_root(err):
+    """err^(-1/8), the step-size controller's factor, by three square roots (quicker than pow,
+    and the next step waits for it)."""
+    return 1.0 / math.sqrt(math.sqrt(math.sqrt(err)))
+
+
 # --- the run ---------------------------------------------------------------------------------
 
 
@@ -253,8 +260,10 @@ def _rhs(y, p, mode, surface, pressure_coefficient, k_z, line, nodes, weights, o
     suspension = p[2] * (y[0] - y[1]) + p[3] * (y[2] - y[3])
     force = _stage_force(y, p, mode, surface, pressure_coefficient, k_z, line, nodes, weights)
     out[row, 0], out[row, 1] = y[2], y[3]
-    out[row, 2] = p[4] - suspension / p[0]
-    out[row, 3] = p[4] + (suspension - force) / p[1]
+    # (multiplied by the inverse masses, whose divisions wait for nothing: the stages of a step
+    # wait on each other, and a division's latency here cost ~10% of a step)
+    out[row, 2] = p[4] - suspension * (1.0 / p[0])
+    out[row, 3] = p[4] + (suspension - force) * (1.0 / p[1])
     out[row, 4] = force * y[3]
     relative = y[2] - y[3]
     out[row, 5] = p[3] * relative * relative
@@ -401,15 +410,6 @@ def _soil_record(row, soil):
                                                             soil[3], soil[4])
 
 
-@njit(**COMPILED, inline="always")
-def _sample_closed_form(mode, t, state, p, surface, count, impact, e0, audit, samples, n_samples):
-    """Sample a state of a dwell (mode 1) or a flight (mode 2)."""
-    if mode == 1:
-        return _sample(t, state, _load(state, p), max(state[1] - surface, 0.0), DWELL, count,
-                       impact, p, e0, audit, samples, n_samples)
-    return _sample(t, state, 0.0, 0.0, PULL_OUT, count, impact, p, e0, audit, samples, n_samples)
-
-
 @njit(**COMPILED)
 def _interior_samples(mode, t0, ta, tb, resolution, y_start, p, surface, count, impact, e0, audit,
                       samples, n_samples, state):
@@ -424,28 +424,12 @@ def _interior_samples(mode, t0, ta, tb, resolution, y_start, p, surface, count, 
             _dwell_state(x, y_start, p, state)
         else:
             _flight_state(x, y_start, p, state)
-        n_samples = _sample_closed_form(mode, t0 + x, state, p, surface, count, impact, e0,
-                                        audit, samples, n_samples)
+        force, sinkage, stage = 0.0, 0.0, PULL_OUT
+        if mode == 1:
+            force, sinkage, stage = _load(state, p), max(state[1] - surface, 0.0), DWELL
+        n_samples = _sample(t0 + x, state, force, sinkage, stage, count, impact, p, e0, audit,
+                            samples, n_samples)
     return n_samples, parts - 1
-
-
-@njit(**COMPILED, inline="always")
-def _end_closed_form_piece(mode, fired, t0, tb, y_start, probe, y, p, surface, count, impact,
-                           e0, audit, samples, n_samples):
-    """End the closed-form piece at tb of a dwell (mode 1) or a flight (mode 2) that started at
-    t0 from y_start: y becomes its end state (`probe`, already at tb, unless an event `fired`
-    earlier), which is sampled. (Loop-free, and so are the helpers it inlines: there, numba
-    drops the reference counts of the arrays passed, which in a loop cost about a fifth of a
-    run.)"""
-    if fired < 0:
-        y[0], y[1], y[2], y[3], y[4], y[5] = probe[0], probe[1], probe[2], probe[3], probe[4], \
-            probe[5]
-    elif mode == 1:
-        _dwell_state(tb, y_start, p, y)
-    else:
-        _flight_state(tb, y_start, p, y)
-    return _sample_closed_form(mode, t0 + tb, y, p, surface, count, impact, e0, audit, samples,
-                               n_samples)
 
 
 @njit(**COMPILED)
@@ -574,14 +558,14 @@ def simulate_case(p, nodes, weights, falls, samples):
                     for j in range(STAGES + 1):
                         acc5 += _E5[j] * stages[j, i]
                         acc3 += _E3[j] * stages[j, i]
-                    sc = atol[i] + rtol * max(abs(y[i]), abs(y_new[i]))
-                    err5 += (acc5 / sc) ** 2
-                    err3 += (acc3 / sc) ** 2
+                    scale = 1.0 / (atol[i] + rtol * max(abs(y[i]), abs(y_new[i])))
+                    err5 += (acc5 * scale) ** 2
+                    err3 += (acc3 * scale) ** 2
                 err = 0.0
                 if err5 > 0.0 or err3 > 0.0:
                     err = h * err5 / math.sqrt((err5 + 0.01 * err3) * 6.0)
                 if not err <= 1.0:
-                    h *= max(0.2, 0.9 * err ** -0.125) if err == err else 0.2
+                    h *= max(0.2, 0.9 * _inverse_eighth_root(err)) if err == err else 0.2
                     rejected = True
                     continue
                 dense_ready = False
@@ -653,7 +637,7 @@ def simulate_case(p, nodes, weights, falls, samples):
                 h_last = h
                 # scipy's rule: no growth right after a rejected step
                 h *= min(1.0 if rejected else 10.0,
-                         10.0 if err == 0.0 else 0.9 * err ** -0.125)
+                         10.0 if err == 0.0 else 0.9 * _inverse_eighth_root(err))
                 rejected = False
             if fired < 0:
                 break  # t_end
@@ -768,9 +752,16 @@ def simulate_case(p, nodes, weights, falls, samples):
                                                          p, surface, count, impact, e0, audit,
                                                          samples, n_samples, trial)
                     needed += added
-                n_samples = _end_closed_form_piece(1, fired, t0, t_stop, y_start, probe, y, p,
-                                                   surface, count, impact, e0, audit, samples,
-                                                   n_samples)
+                # the piece's end: `probe`, unless an event came first (no helper here: numba
+                # keeps the reference counts of arrays passed through nested inlined helpers,
+                # which cost ~10% of a run)
+                if fired < 0:
+                    for i in range(6):
+                        y[i] = probe[i]
+                else:
+                    _dwell_state(t_stop, y_start, p, y)
+                n_samples = _sample(t0 + t_stop, y, _load(y, p), max(y[1] - surface, 0.0), DWELL,
+                                    count, impact, p, e0, audit, samples, n_samples)
                 t = t0 + t_stop
                 needed += 1
                 ta = t_stop
@@ -863,9 +854,13 @@ def simulate_case(p, nodes, weights, falls, samples):
                                                              y_start, p, surface, count, impact,
                                                              e0, audit, samples, n_samples, trial)
                         needed += added
-                    n_samples = _end_closed_form_piece(2, fired, t0, t_stop, y_start, probe, y,
-                                                       p, surface, count, impact, e0, audit,
-                                                       samples, n_samples)
+                    if fired < 0:  # the piece's end, as in dwell
+                        for i in range(6):
+                            y[i] = probe[i]
+                    else:
+                        _flight_state(t_stop, y_start, p, y)
+                    n_samples = _sample(t0 + t_stop, y, 0.0, 0.0, PULL_OUT, count, impact, p, e0,
+                                        audit, samples, n_samples)
                     t = t0 + t_stop
                     needed += 1
                     ta = t_stop
