@@ -328,6 +328,23 @@ def _event_value(kind, y, p, level, x_eq, rest):
 
 
 @njit(**COMPILED, inline="always")
+def _event_slope(mode, kind, y, p):
+    """Time derivative of an event function in flight (mode 2) or dwell (mode 1), where the
+    closed form gives it; NaN elsewhere (dense output, rest margins)."""
+    m_s, m_us, k_s, c_s, g = p[0], p[1], p[2], p[3], p[4]
+    if mode == 2 and kind == 0:  # the wheel's acceleration in flight
+        return g + (k_s * (y[0] - y[1]) + c_s * (y[2] - y[3])) / m_us
+    if mode == 2 and kind == 1:
+        return y[3]
+    if mode == 1 and (kind == 2 or kind == 5):  # the load's rate, and the rate's, held wheel
+        acceleration = g - (k_s * (y[0] - y[1]) + c_s * y[2]) / m_s
+        if kind == 2:
+            return k_s * y[2] + c_s * acceleration
+        return k_s * acceleration - c_s * (k_s * y[2] + c_s * acceleration) / m_s
+    return math.nan
+
+
+@njit(**COMPILED, inline="always")
 def _state_at(mode, x, y0, h, rcont, p, out):
     """State at `x`: dense output at theta = x of a step h (mode 0), or x seconds into a dwell
     (mode 1) or a flight (mode 2) from y0."""
@@ -342,15 +359,17 @@ def _state_at(mode, x, y0, h, rcont, p, out):
 @njit(**COMPILED, inline="always")
 def _root(mode, lo, hi, g_lo, g_hi, y0, h, rcont, p, kind, level, x_eq, rest, probe,
           tolerance):
-    """Illinois method for the event (kind, level) between lo and hi, where it changes sign.
+    """The event (kind, level) between lo and hi, where it changes sign: Newton's method kept
+    inside the bracket where the event's slope is known (closed forms), else Illinois' secant.
 
     Returns the end of the final bracket past the boundary (the event is then over); a zero
     counts as not yet crossed, so a piece that starts on its boundary finds the crossing inside.
     """
     side = 0
     nudge = True
+    newton = math.nan
     for _ in range(200):
-        mid = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
+        mid = newton if lo < newton < hi else (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
         if not lo + tolerance < mid < hi - tolerance:
             # the secant stalls at an end whose value is (nearly) zero: a point a tolerance
             # inside it closes the bracket if the root is that close; if it did not, or if the
@@ -367,6 +386,7 @@ def _root(mode, lo, hi, g_lo, g_hi, y0, h, rcont, p, kind, level, x_eq, rest, pr
             nudge = True
         _state_at(mode, mid, y0, h, rcont, p, probe)
         g_mid = _event_value(kind, probe, p, level, x_eq, rest)
+        newton = mid - g_mid / _event_slope(mode, kind, probe, p)  # NaN: no slope, or flat
         if g_mid != 0.0 and (g_mid > 0) == (g_hi > 0):  # a zero counts as not yet crossed
             hi, g_hi = mid, g_mid
             if side == 1:
@@ -377,8 +397,8 @@ def _root(mode, lo, hi, g_lo, g_hi, y0, h, rcont, p, kind, level, x_eq, rest, pr
             if side == -1:
                 g_hi *= 0.5
             side = -1
-        if hi - lo < tolerance:
-            break
+        if hi - lo < tolerance or (hi == mid and 0.0 <= hi - newton < tolerance):
+            break  # (or Newton puts the boundary within the tolerance before a point past it)
     return hi
 
 
