@@ -9,11 +9,16 @@ What differs from the reference engine is only how the equations are solved:
   7th-order dense output (Hairer, Norsett & Wanner, *Solving ODEs I*, II.10), the method of the
   reference engine, with the same error control; the first step after a touch-down is sized
   for the force's s^(n+1/2) onset, which is not smooth, instead of being found by rejections;
-* every stage boundary is a root of its event function, found by the Illinois method on the
-  closed form or the dense output; steps (and, in closed-form stages, the intervals that are
-  searched for sign changes) are bounded by a twentieth of the shortest natural period (on
+* every stage boundary is a root of its event function, found by Newton's method kept inside
+  the sign change's bracket on the closed forms (whose slopes are known), by the Illinois method
+  on the dense output; steps are bounded by a twentieth of the shortest natural period (on
   Wong's line, of the line's own), as in the reference engine, so that a short hop is not
-  stepped over.
+  stepped over;
+* closed-form stages are searched in pieces that can hold at most one crossing of each
+  boundary: in dwell, up to each turn of the load (the load's rate solves the sprung mass's
+  oscillator equation, so its zeros are half a damped period apart); in flight, a twentieth of
+  the suspension's period, or longer while the centre of mass moves faster than the
+  suspension's oscillation can swing the wheel (then the wheel's velocity keeps its sign).
 
 One case is one call of :func:`simulate_case` on a row of parameters (:data:`PARAMETERS`);
 :func:`simulate_rows` runs many rows without the GIL, for threads to share out.
@@ -836,6 +841,18 @@ def simulate_case(p, nodes, weights, falls, samples):
                         piece = math.inf
                     elif centre < -swing:
                         piece = max(piece, (-swing - centre) / g)
+                    # or while its acceleration, g + (k_s x + c_s w) / m_us, keeps its sign, so
+                    # that its velocity is monotone: the suspension's jerk bounds its change
+                    # (w, w' and so w'' are bounded by the oscillator's energy)
+                    energy = reduced * relative * relative + k_s * (y[0] - y[1]) ** 2
+                    jerk = (k_s * math.sqrt(energy / reduced) + p[3] * math.sqrt(
+                        energy * (k_s + p[3] * p[3] / reduced)) / reduced) / reduced
+                    acceleration = g + (k_s * (y[0] - y[1]) + p[3] * relative) / m_us
+                    if jerk > 0.0:
+                        piece = max(piece, abs(acceleration) * total
+                                    / ((1.0 + 1e-6) * m_s * jerk))
+                    else:  # no oscillation left: the wheel falls freely with the body
+                        piece = math.inf
                     tb = min(ta + piece, t_end - t0)
                     _flight_state(tb, y_start, p, probe)
                     best = 1e300
