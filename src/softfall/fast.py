@@ -250,29 +250,39 @@ def _load(y, p):
 
 
 @njit(**COMPILED, inline="always")
-def _stage_force(y, p, mode, surface, pressure_coefficient, k_z, line, nodes, weights):
-    """Soil force on the wheel in a sinkage (virgin curve) or elastic (Wong's line) stage.
-    (Scalars rather than the soil's tuple: numba passes the mixed tuple at ~100 ns a call.)"""
+def _stage_force(z_us, p, mode, surface, pressure_coefficient, k_z, line, nodes, weights):
+    """Soil force on the wheel at depth z_us in a sinkage (virgin curve) or elastic (Wong's
+    line) stage. (Scalars rather than the soil's tuple: numba passes the mixed tuple at ~100 ns
+    a call.)"""
     if mode == SINKAGE:
-        return _force_inlined(int(p[23]), y[1] - surface, p[5], p[6], p[8],
+        return _force_inlined(int(p[23]), z_us - surface, p[5], p[6], p[8],
                               pressure_coefficient, k_z, nodes, weights)
-    return max(0.0, line[1] - line[2] * (line[0] - y[1]))
+    return max(0.0, line[1] - line[2] * (line[0] - z_us))
+
+
+@njit(**COMPILED, inline="always")
+def _rates(z_s, z_us, v_s, v_us, p, mode, surface, pressure_coefficient, k_z, line, nodes,
+           weights, out, row):
+    """Eqs. (25-27) with the stage's soil force, and the rates of soil and damper work, stored
+    in row `row` of `out`; returns the accelerations (a_s, a_us) and the force. (Of scalars, so
+    that a step's stages pass them on in registers: the stages wait on each other.)"""
+    suspension = p[2] * (z_s - z_us) + p[3] * (v_s - v_us)
+    force = _stage_force(z_us, p, mode, surface, pressure_coefficient, k_z, line, nodes, weights)
+    # (multiplied by the inverse masses, whose divisions wait for nothing: a division's latency
+    # here cost ~10% of a step)
+    a_s = p[4] - suspension * (1.0 / p[0])
+    a_us = p[4] + (suspension - force) * (1.0 / p[1])
+    out[row, 0], out[row, 1], out[row, 2], out[row, 3] = v_s, v_us, a_s, a_us
+    out[row, 4] = force * v_us
+    out[row, 5] = p[3] * (v_s - v_us) * (v_s - v_us)
+    return a_s, a_us, force
 
 
 @njit(**COMPILED, inline="always")
 def _rhs(y, p, mode, surface, pressure_coefficient, k_z, line, nodes, weights, out, row):
-    """Eqs. (25-27) with the stage's soil force, and the rates of soil and damper work."""
-    suspension = p[2] * (y[0] - y[1]) + p[3] * (y[2] - y[3])
-    force = _stage_force(y, p, mode, surface, pressure_coefficient, k_z, line, nodes, weights)
-    out[row, 0], out[row, 1] = y[2], y[3]
-    # (multiplied by the inverse masses, whose divisions wait for nothing: the stages of a step
-    # wait on each other, and a division's latency here cost ~10% of a step)
-    out[row, 2] = p[4] - suspension * (1.0 / p[0])
-    out[row, 3] = p[4] + (suspension - force) * (1.0 / p[1])
-    out[row, 4] = force * y[3]
-    relative = y[2] - y[3]
-    out[row, 5] = p[3] * relative * relative
-    return force
+    """:func:`_rates` at the state y; returns the force."""
+    return _rates(y[0], y[1], y[2], y[3], p, mode, surface, pressure_coefficient, k_z, line,
+                  nodes, weights, out, row)[2]
 
 
 @njit(**COMPILED)
@@ -562,14 +572,23 @@ def simulate_case(p, nodes, weights, falls, samples):
                 if t >= t_end:
                     break
                 h = min(h, stage_step, t_end - t)
+                # the stages in the order of one sum at a time (so bitwise the same), but the
+                # last stage's rates are added from registers, not memory: each stage waits for
+                # the last, and this shortens the wait (a step ~40% quicker)
+                k0, k1, k2, k3 = stages[0, 0], stages[0, 1], stages[0, 2], stages[0, 3]
                 for s in range(1, STAGES):
-                    for i in range(DYNAMIC):
-                        acc = 0.0
-                        for j in range(s):
-                            acc += _A[s, j] * stages[j, i]
-                        trial[i] = y[i] + h * acc
-                    _rhs(trial, p, stage, surface, soil[5], soil[6], line, nodes, weights,
-                         stages, s)
+                    a0 = a1 = a2 = a3 = 0.0
+                    for j in range(s - 1):
+                        c = _A[s, j]
+                        a0 += c * stages[j, 0]
+                        a1 += c * stages[j, 1]
+                        a2 += c * stages[j, 2]
+                        a3 += c * stages[j, 3]
+                    c = _A[s, s - 1]
+                    z_s, z_us = y[0] + h * (a0 + c * k0), y[1] + h * (a1 + c * k1)
+                    k0, k1 = y[2] + h * (a2 + c * k2), y[3] + h * (a3 + c * k3)  # (v = z')
+                    k2, k3, _ = _rates(z_s, z_us, k0, k1, p, stage, surface, soil[5], soil[6],
+                                       line, nodes, weights, stages, s)
                 for i in range(6):
                     acc = 0.0
                     for j in range(STAGES):
@@ -647,8 +666,8 @@ def simulate_case(p, nodes, weights, falls, samples):
                     force = _rhs(y_new, p, stage, surface, soil[5], soil[6], line, nodes, weights,
                                  stages, STAGES)
                 else:
-                    force = _stage_force(y_new, p, stage, surface, soil[5], soil[6], line, nodes,
-                                         weights)
+                    force = _stage_force(y_new[1], p, stage, surface, soil[5], soil[6], line,
+                                         nodes, weights)
                 t = t_new
                 for i in range(6):
                     y[i] = y_new[i]
