@@ -17,8 +17,8 @@ What differs from the reference engine is only how the equations are solved:
 * closed-form stages are searched in pieces that can hold at most one crossing of each
   boundary: in dwell, up to each turn of the load (the load's rate solves the sprung mass's
   oscillator equation, so its zeros are half a damped period apart); in flight, a twentieth of
-  the suspension's period, or longer while the centre of mass moves faster than the
-  suspension's oscillation can swing the wheel (then the wheel's velocity keeps its sign).
+  the suspension's period, or longer while the oscillator's energy bounds show that the wheel's
+  velocity keeps its sign, or its acceleration does (then its ends show every crossing).
 
 One case is one call of :func:`simulate_case` on a row of parameters (:data:`PARAMETERS`);
 :func:`simulate_rows` runs many rows without the GIL, for threads to share out.
@@ -574,7 +574,7 @@ def simulate_case(p, nodes, weights, falls, samples):
                 h = min(h, stage_step, t_end - t)
                 # the stages in the order of one sum at a time (so bitwise the same), but the
                 # last stage's rates are added from registers, not memory: each stage waits for
-                # the last, and this shortens the wait (a step ~40% quicker)
+                # the last, and this shortens the wait (a case ~14% quicker)
                 k0, k1, k2, k3 = stages[0, 0], stages[0, 1], stages[0, 2], stages[0, 3]
                 for s in range(1, STAGES):
                     a0 = a1 = a2 = a3 = 0.0
