@@ -371,7 +371,7 @@ def _state_at(mode, x, y0, h, rcont, p, out):
         _flight_state(x, y0, p, out)
 
 
-@njit(**COMPILED, inline="always")
+@njit(**COMPILED)  # a call: inlined at its eight sites, the compile took 94 s instead of 56 s
 def _root(mode, lo, hi, g_lo, g_hi, y0, h, rcont, p, kind, level, x_eq, rest, probe,
           tolerance):
     """The event (kind, level) between lo and hi, where it changes sign: Newton's method kept
