@@ -78,7 +78,8 @@ DWELL_FRACTION = 0.9
 #: Compiled once, cached on disk. The small helpers that take arrays (the right-hand side and
 #: its force law, the closed forms, events, samples, the dense output) are inlined: as calls,
 #: each array passed costs atomic reference-count updates, which took about half of the run time
-#: (and contended between threads in a batch). Inlining makes the compile longer (40-60 s, once).
+#: (and contended between threads in a batch). Inlining makes the compile longer (about a minute,
+#: once).
 COMPILED = dict(cache=True, nogil=True, error_model="numpy")
 
 # Dormand-Prince 8(5,3), the method of the reference engine (scipy's DOP853): its coefficient
