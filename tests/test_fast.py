@@ -179,6 +179,27 @@ def test_hop_from_a_load_just_past_the_lift_off_threshold(paper, drop_height, da
     assert disagreement(reference, fast) < 1e-6
 
 
+@pytest.mark.parametrize("phase", [5.0, 25.0, 100.0, 1000.0])
+def test_overdamped_oscillator_over_long_pieces(phase):
+    # Dwell and flight pieces can now span many time constants; the closed form must neither
+    # overflow (cosh(1000) does) nor lose accuracy. Second method: the sum of the two decaying
+    # exponentials e^((-alpha +- beta) t), fitted to (x0, w0). Both are rounding-exact, so
+    # 1e-12 relative (a thousand roundings) is a loose bound.
+    from softfall.fast import _oscillator
+
+    alpha, omega_squared, x0, w0 = 50.0, 900.0, 0.01, -0.3
+    beta = np.sqrt(alpha**2 - omega_squared)
+    t = phase / beta
+    fast_r, slow_r = -alpha + beta, -alpha - beta
+    a, b = (w0 - slow_r * x0) / (fast_r - slow_r), (fast_r * x0 - w0) / (fast_r - slow_r)
+    x = a * np.exp(fast_r * t) + b * np.exp(slow_r * t)
+    v = a * fast_r * np.exp(fast_r * t) + b * slow_r * np.exp(slow_r * t)
+    got = _oscillator(t, x0, w0, alpha, omega_squared)
+    assert np.all(np.isfinite(got))
+    assert got[0] == pytest.approx(x, rel=1e-12, abs=1e-300)
+    assert got[1] == pytest.approx(v, rel=1e-12, abs=1e-300)
+
+
 def test_fast_engine_returns_the_same_result_object(paper):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
