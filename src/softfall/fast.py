@@ -595,8 +595,8 @@ def simulate_case(p, nodes, weights, falls, samples):
                     for j in range(STAGES):
                         acc += _B[j] * stages[j, i]
                     y_new[i] = y[i] + h * acc
-                _rhs(y_new, p, stage, surface, soil[5], soil[6], line, nodes, weights,
-                     stages, STAGES)
+                end_force = _rhs(y_new, p, stage, surface, soil[5], soil[6], line, nodes,
+                                 weights, stages, STAGES)
                 err5, err3 = 0.0, 0.0  # scipy's DOP853 error norm
                 for i in range(6):
                     acc5, acc3 = 0.0, 0.0
@@ -667,8 +667,7 @@ def simulate_case(p, nodes, weights, falls, samples):
                     force = _rhs(y_new, p, stage, surface, soil[5], soil[6], line, nodes, weights,
                                  stages, STAGES)
                 else:
-                    force = _stage_force(y_new[1], p, stage, surface, soil[5], soil[6], line,
-                                         nodes, weights)
+                    force = end_force
                 t = t_new
                 for i in range(6):
                     y[i] = y_new[i]
