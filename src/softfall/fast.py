@@ -346,7 +346,8 @@ def _event_value(kind, y, p, level, x_eq, rest):
 @njit(**COMPILED, inline="always")
 def _event_slope(mode, kind, y, p):
     """Time derivative of an event function in flight (mode 2) or dwell (mode 1), where the
-    closed form gives it; NaN elsewhere (dense output, rest margins)."""
+    closed form gives it (Eqs. 25-26, with F = 0 in flight and v_us = 0 in dwell); NaN elsewhere
+    (dense output, rest margins)."""
     m_s, m_us, k_s, c_s, g = p[0], p[1], p[2], p[3], p[4]
     if mode == 2 and kind == 0:  # the wheel's acceleration in flight
         return g + (k_s * (y[0] - y[1]) + c_s * (y[2] - y[3])) / m_us
@@ -847,31 +848,27 @@ def simulate_case(p, nodes, weights, falls, samples):
                     break
                 y_start[:] = y
                 while fired < 0 and t0 + ta < t_end:
-                    # the wheel's speed is the centre of mass's, g t + const, less at most
-                    # `swing` from the suspension's oscillation (whose energy only decays):
-                    # while the centre's speed is farther than that from 0, v_us keeps its sign
-                    # and z_us is monotone, so a piece's ends show its events
-                    centre = (m_s * y[2] + m_us * y[3]) / total
+                    # Bounds from the suspension's oscillator (Eqs. 25-26 with F = 0), whose
+                    # energy only decays: |w| <= speed, |w'| and so |w''| likewise. The wheel's
+                    # speed is the centre of mass's, g t + const, less at most `swing`: while
+                    # the centre's speed is farther than that from 0, v_us keeps its sign. Or
+                    # while the wheel's acceleration is farther from 0 than the jerk can move it
+                    # in the piece, v_us is monotone. Either way a piece's ends show its events.
                     relative = y[2] - y[3]
-                    swing = (1.0 + 1e-6) * m_s / total * math.sqrt(
-                        relative * relative + k_s / reduced * (y[0] - y[1]) ** 2)
+                    energy = reduced * relative * relative + k_s * (y[0] - y[1]) ** 2  # 2E
+                    speed = math.sqrt(energy / reduced)
+                    swing = (1.0 + 1e-6) * m_s / total * speed
+                    jerk = (k_s * speed + p[3] * math.sqrt(energy * (k_s + p[3] * p[3] / reduced))
+                            / reduced) / reduced
+                    centre = (m_s * y[2] + m_us * y[3]) / total
                     piece = flight_step
-                    if centre > swing:
+                    if centre > swing or jerk == 0.0:  # (no oscillation: free fall with the body)
                         piece = math.inf
                     elif centre < -swing:
                         piece = max(piece, (-swing - centre) / g)
-                    # or while its acceleration, g + (k_s x + c_s w) / m_us, keeps its sign, so
-                    # that its velocity is monotone: the suspension's jerk bounds its change
-                    # (w, w' and so w'' are bounded by the oscillator's energy)
-                    energy = reduced * relative * relative + k_s * (y[0] - y[1]) ** 2
-                    jerk = (k_s * math.sqrt(energy / reduced) + p[3] * math.sqrt(
-                        energy * (k_s + p[3] * p[3] / reduced)) / reduced) / reduced
-                    acceleration = g + (k_s * (y[0] - y[1]) + p[3] * relative) / m_us
                     if jerk > 0.0:
-                        piece = max(piece, abs(acceleration) * total
+                        piece = max(piece, abs(_event_slope(2, 0, y, p)) * total
                                     / ((1.0 + 1e-6) * m_s * jerk))
-                    else:  # no oscillation left: the wheel falls freely with the body
-                        piece = math.inf
                     tb = min(ta + piece, t_end - t0)
                     _flight_state(tb, y_start, p, probe)
                     best = 1e300
