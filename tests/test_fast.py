@@ -200,6 +200,59 @@ def test_overdamped_oscillator_over_long_pieces(phase):
     assert got[1] == pytest.approx(v, rel=1e-12, abs=1e-300)
 
 
+@pytest.mark.parametrize("damping_ratio", [0.04, 0.7, 0.999, 1.0, 1.5, 4.0])
+@pytest.mark.parametrize(("stretch", "speed"), [(0.002, 0.3), (-0.004, 0.05), (0.0, -0.2)])
+def test_turns_of_the_load_in_dwell(paper, damping_ratio, stretch, speed):
+    # The dwell is cut at the load's turns, computed in closed form. Second method: the sprung
+    # mass's equation (Eq. 25, wheel held) integrated by solve_ivp at rtol 1e-12, the turns as
+    # its events on the load's rate k_s v_s + c_s a_s; times agree to 1e-8 of 1/omega (the
+    # integration's error, far above the closed form's rounding).
+    from softfall.fast import P, _load_turns, parameters_of
+
+    row = parameters_of(paper)
+    m_s, k_s, g = row[P["sprung_mass"]], row[P["suspension_stiffness"]], row[P["gravity"]]
+    c_s = row[P["suspension_damping"]] = 2.0 * damping_ratio * np.sqrt(k_s * m_s)
+    x_eq = m_s * g / k_s
+    y = np.array([x_eq + stretch, 0.0, speed, 0.0, 0.0, 0.0])
+    first, spacing = _load_turns(y, row)
+    omega = np.sqrt(k_s / m_s)
+    horizon = 20.0 / omega
+
+    def rates(t, state):
+        return [state[1], g - (k_s * state[0] + c_s * state[1]) / m_s]
+
+    def load_rate(t, state):
+        return k_s * state[1] + c_s * rates(t, state)[1]
+
+    solution = solve_ivp(rates, (0.0, horizon), [y[0], y[2]], method="DOP853", rtol=1e-12,
+                         atol=1e-15, events=load_rate)
+    expected = solution.t_events[0]
+    expected = expected[expected > 1e-9 / omega]  # a turn at the start is not one ahead
+    turns, turn = [], first
+    while turn < horizon:  # as the engine steps from turn to turn
+        turns.append(turn)
+        turn += spacing
+    assert len(turns) == len(expected)
+    np.testing.assert_allclose(turns, expected, rtol=0, atol=1e-8 / omega)
+
+
+def test_slope_of_the_dense_output():
+    # Newton's method on the dense output uses its derivative in theta; second method: central
+    # differences of the output itself (a degree-7 polynomial in theta: with a step of 1e-5 the
+    # difference's error is ~1e-10 of the coefficients, rounding ~1e-11; tolerance 1e-8).
+    from softfall.fast import _dense, _dense_slope
+
+    rcont = np.random.default_rng(3).normal(size=(7, 6))
+    step = 1e-5
+    for theta in (0.0, 0.2, 0.5, 0.93, 1.0):
+        for i in range(6):
+            ahead, behind = np.empty(6), np.empty(6)
+            _dense(theta + step, 1.0, np.zeros(6), rcont, ahead)
+            _dense(theta - step, 1.0, np.zeros(6), rcont, behind)
+            difference = (ahead[i] - behind[i]) / (2 * step)
+            assert _dense_slope(theta, rcont, i) == pytest.approx(difference, rel=1e-8, abs=1e-8)
+
+
 def test_fast_engine_returns_the_same_result_object(paper):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

@@ -10,15 +10,16 @@ What differs from the reference engine is only how the equations are solved:
   reference engine, with the same error control; the first step after a touch-down is sized
   for the force's s^(n+1/2) onset, which is not smooth, instead of being found by rejections;
 * every stage boundary is a root of its event function, found by Newton's method kept inside
-  the sign change's bracket on the closed forms (whose slopes are known), by the Illinois method
-  on the dense output; steps are bounded by a twentieth of the shortest natural period (on
-  Wong's line, of the line's own), as in the reference engine, so that a short hop is not
-  stepped over;
+  the sign change's bracket where the slope is known (the closed forms; the dense output's
+  velocity and depth, from its polynomial), else by the Illinois method; steps are bounded by a
+  twentieth of the shortest natural period (on Wong's line, of the line's own), as in the
+  reference engine, so that a short hop is not stepped over;
 * closed-form stages are searched in pieces that can hold at most one crossing of each
-  boundary: in dwell, up to each turn of the load (the load's rate solves the sprung mass's
-  oscillator equation, so its zeros are half a damped period apart); in flight, a twentieth of
-  the suspension's period, or longer while the oscillator's energy bounds show that the wheel's
-  velocity keeps its sign, or its acceleration does (then its ends show every crossing).
+  boundary: in dwell, from turn to turn of the load (the load's rate solves the sprung mass's
+  oscillator equation, so its zeros are in closed form, half a damped period apart); in
+  flight, a twentieth of the suspension's period, or longer while the oscillator's energy
+  bounds show that the wheel's velocity keeps its sign, or its acceleration does (then its ends
+  show every crossing).
 
 One case is one call of :func:`simulate_case` on a row of parameters (:data:`PARAMETERS`);
 :func:`simulate_rows` runs many rows without the GIL, for threads to share out.
@@ -71,16 +72,14 @@ STAND_IN = 1e-300
 #: A recorded series has this many samples per twentieth of the closed-form oscillator's period
 #: (flight, dwell), so that it plots smoothly; the engine itself needs only the pieces' ends.
 SERIES_DETAIL = 4
-#: A dwell piece spans at most this fraction of half the damped period, which is the spacing of
-#: the load's turns (so that each piece holds at most one turn).
-DWELL_FRACTION = 0.9
 
 #: Compiled once, cached on disk. The small helpers that take arrays (the right-hand side and
 #: its force law, the closed forms, events, samples, the dense output) are inlined: as calls,
 #: each array passed costs atomic reference-count updates, which took about half of the run time
 #: (and contended between threads in a batch). Inlining makes the compile longer (about a minute,
-#: once).
-COMPILED = dict(cache=True, nogil=True, error_model="numpy")
+#: once). "contract" lets a * b + c be one fused multiply-add (one rounding instead of two, where
+#: the CPU has it): each stage of a step waits on the last, and this shortens the wait (~9% a case).
+COMPILED = dict(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
 
 # Dormand-Prince 8(5,3), the method of the reference engine (scipy's DOP853): its coefficient
 # tables are taken from scipy as data, so that both engines integrate with the same method.
@@ -321,6 +320,21 @@ def _dense(theta, h, y0, rcont, out):
 
 
 @njit(**COMPILED, inline="always")
+def _dense_slope(theta, rcont, i):
+    """d/dtheta of component i of :func:`_dense` (its nested product differentiated)."""
+    value, slope = 0.0, 0.0
+    for row in range(rcont.shape[0] - 1, -1, -1):
+        value += rcont[row, i]
+        if (rcont.shape[0] - 1 - row) % 2 == 0:
+            slope = slope * theta + value
+            value *= theta
+        else:
+            slope = slope * (1.0 - theta) - value
+            value *= 1.0 - theta
+    return slope
+
+
+@njit(**COMPILED, inline="always")
 def _event_value(kind, y, p, level, x_eq, rest):
     """Event functions of the stages, as signed distances to the boundary."""
     if kind == 0:  # wheel velocity (max sinkage, apex)
@@ -334,9 +348,6 @@ def _event_value(kind, y, p, level, x_eq, rest):
         bound = math.sqrt(2.0 * energy * (p[2] + p[3] ** 2 / p[0]))
         weight = (p[0] + p[1]) * p[4]
         return min(weight - bound, level - weight - bound)
-    if kind == 5:  # rate of the load with the wheel held, k_s v_s + c_s a_s
-        acceleration = p[4] - (p[2] * (y[0] - y[1]) + p[3] * y[2]) / p[0]
-        return p[2] * y[2] + p[3] * acceleration
     # kind 4: rest margin on Wong's elastic line; rest = (slope, z_eq, threshold)
     energy = (0.5 * p[0] * y[2] ** 2 + 0.5 * p[1] * y[3] ** 2
               + 0.5 * p[2] * (y[0] - y[1] - x_eq) ** 2 + 0.5 * rest[0] * (y[1] - rest[1]) ** 2)
@@ -344,21 +355,53 @@ def _event_value(kind, y, p, level, x_eq, rest):
 
 
 @njit(**COMPILED, inline="always")
+def _held_load_rates(y, p):
+    """With the wheel held (dwell; Eq. 25 with v_us = 0): the rate of the load,
+    k_s v_s + c_s a_s, and the rate's rate."""
+    m_s, k_s, c_s = p[0], p[2], p[3]
+    acceleration = p[4] - (k_s * (y[0] - y[1]) + c_s * y[2]) / m_s
+    rate = k_s * y[2] + c_s * acceleration
+    return rate, k_s * acceleration - c_s * rate / m_s
+
+
+@njit(**COMPILED, inline="always")
 def _event_slope(mode, kind, y, p):
     """Time derivative of an event function in flight (mode 2) or dwell (mode 1), where the
     closed form gives it (Eqs. 25-26, with F = 0 in flight and v_us = 0 in dwell); NaN elsewhere
     (dense output, rest margins)."""
-    m_s, m_us, k_s, c_s, g = p[0], p[1], p[2], p[3], p[4]
     if mode == 2 and kind == 0:  # the wheel's acceleration in flight
-        return g + (k_s * (y[0] - y[1]) + c_s * (y[2] - y[3])) / m_us
+        return p[4] + (p[2] * (y[0] - y[1]) + p[3] * (y[2] - y[3])) / p[1]
     if mode == 2 and kind == 1:
         return y[3]
-    if mode == 1 and (kind == 2 or kind == 5):  # the load's rate, and the rate's, held wheel
-        acceleration = g - (k_s * (y[0] - y[1]) + c_s * y[2]) / m_s
-        if kind == 2:
-            return k_s * y[2] + c_s * acceleration
-        return k_s * acceleration - c_s * (k_s * y[2] + c_s * acceleration) / m_s
+    if mode == 1 and kind == 2:
+        return _held_load_rates(y, p)[0]
     return math.nan
+
+
+@njit(**COMPILED, inline="always")
+def _load_turns(y, p):
+    """Turns of the load in a dwell that starts at y: (the first after the start, the spacing of
+    the next ones; inf: none).
+
+    The load's rate R = k_s v_s + c_s a_s is a combination of the sprung mass's oscillator state
+    (Eq. 25 with v_us = 0), so it solves the same equation: R(t) = e^(-alpha t) [R_0 C + (R_0' +
+    alpha R_0) S] (as in :func:`_oscillator`), whose zeros are in closed form: half a damped
+    period apart, or at most one when overdamped.
+    """
+    alpha = p[3] / (2.0 * p[0])
+    difference = p[2] / p[0] - alpha * alpha
+    rate, rate_rate = _held_load_rates(y, p)
+    growth = rate_rate + alpha * rate
+    # zeros where tan(beta t) = x (overdamped: tanh), x = -R_0 beta / growth; so written, nothing
+    # cancels near critical damping (as beta -> 0 both tend to the linear t = -R_0 / growth)
+    beta = math.sqrt(abs(difference))
+    x = 0.0 if rate == 0.0 else -rate * beta / growth  # (growth 0: x infinite, a quarter turn)
+    if difference > 0.0:  # the first positive root of tan; one at the start is not a turn
+        return (math.atan(x) + (math.pi if x <= 0.0 else 0.0)) / beta, math.pi / beta
+    if difference < 0.0:
+        return (math.atanh(x) / beta if 0.0 < x < 1.0 else math.inf), math.inf
+    first = -rate / growth if rate != 0.0 else 0.0
+    return (first if first > 0.0 else math.inf), math.inf
 
 
 @njit(**COMPILED, inline="always")
@@ -377,7 +420,9 @@ def _state_at(mode, x, y0, h, rcont, p, out):
 def _root(mode, lo, hi, g_lo, g_hi, y0, h, rcont, p, kind, level, x_eq, rest, probe,
           tolerance):
     """The event (kind, level) between lo and hi, where it changes sign: Newton's method kept
-    inside the bracket where the event's slope is known (closed forms), else Illinois' secant.
+    inside the bracket where the event's slope is known (closed forms; on the dense output the
+    velocity and the depth), else Illinois' secant. Newton's points are aimed half a tolerance
+    past the boundary, so that once converged the next point closes the bracket.
 
     Returns the end of the final bracket past the boundary (the event is then over); a zero
     counts as not yet crossed, so a piece that starts on its boundary finds the crossing inside.
@@ -386,7 +431,9 @@ def _root(mode, lo, hi, g_lo, g_hi, y0, h, rcont, p, kind, level, x_eq, rest, pr
     nudge = True
     newton = math.nan
     for _ in range(200):
-        mid = newton if lo < newton < hi else (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
+        mid = newton + 0.5 * tolerance
+        if not lo < mid < hi:
+            mid = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
         if not lo + tolerance < mid < hi - tolerance:
             # the secant stalls at an end whose value is (nearly) zero: a point a tolerance
             # inside it closes the bracket if the root is that close; if it did not, or if the
@@ -403,7 +450,11 @@ def _root(mode, lo, hi, g_lo, g_hi, y0, h, rcont, p, kind, level, x_eq, rest, pr
             nudge = True
         _state_at(mode, mid, y0, h, rcont, p, probe)
         g_mid = _event_value(kind, probe, p, level, x_eq, rest)
-        newton = mid - g_mid / _event_slope(mode, kind, probe, p)  # NaN: no slope, or flat
+        if mode == 0:
+            slope = _dense_slope(mid, rcont, 3 if kind == 0 else 1) if kind <= 1 else math.nan
+        else:
+            slope = _event_slope(mode, kind, probe, p)
+        newton = mid - g_mid / slope  # NaN: no slope, or flat
         if g_mid != 0.0 and (g_mid > 0) == (g_hi > 0):  # a zero counts as not yet crossed
             hi, g_hi = mid, g_mid
             if side == 1:
@@ -501,10 +552,6 @@ def simulate_case(p, nodes, weights, falls, samples):
     # twentieths of their oscillators' periods (also the resolution of a recorded series)
     flight_step = STEP_FRACTION * 2.0 * math.pi / math.sqrt(k_s * (1.0 / m_s + 1.0 / m_us))
     dwell_step = STEP_FRACTION * 2.0 * math.pi / math.sqrt(k_s / m_s)
-    # in dwell the load and its rate solve the sprung mass's damped oscillator equation, so the
-    # rate's zeros (the load's turns) are half a damped period apart; overdamped, at most one
-    damped = k_s / m_s - (p[3] / (2.0 * m_s)) ** 2
-    dwell_piece = DWELL_FRACTION * math.pi / math.sqrt(damped) if damped > 0.0 else math.inf
     total, reduced = m_s + m_us, m_s * m_us / (m_s + m_us)
 
     y = np.array([0.0, 0.0, v0, v0, 0.0, 0.0])
@@ -680,9 +727,17 @@ def simulate_case(p, nodes, weights, falls, samples):
                     break
                 first_step = False
                 h_last = h
-                # scipy's rule: no growth right after a rejected step
-                h *= min(1.0 if rejected else 10.0,
-                         10.0 if err == 0.0 else 0.9 * _inverse_eighth_root(err))
+                # scipy's rule (no growth right after a rejected step). Where the bound is
+                # reached (0.9 err^(-1/8) h >= stage_step, i.e. err <= reach^8), a branch sets
+                # it: the next step then need not wait for err's roots (a case ~6% quicker)
+                reach = 0.9 * h / stage_step
+                reach *= reach
+                reach *= reach
+                if not rejected and 10.0 * h >= stage_step and err <= reach * reach:
+                    h = stage_step
+                else:
+                    h *= min(1.0 if rejected else 10.0,
+                             10.0 if err == 0.0 else 0.9 * _inverse_eighth_root(err))
                 rejected = False
             if fired < 0:
                 break  # t_end
@@ -760,21 +815,13 @@ def simulate_case(p, nodes, weights, falls, samples):
             ga[0] = _event_value(2, y, p, -LOAD_TOLERANCE * weight, x_eq, rest)
             ga[1] = _event_value(2, y, p, force_max, x_eq, rest)
             ga[2] = _event_value(3, y, p, force_max, x_eq, rest)
-            # intervals are cut at the turns of the load, so that L is monotone in each
-            rising = _event_value(5, y, p, 0.0, x_eq, rest) > 0
+            # pieces from turn to turn of the load, so that L is monotone in each
+            turn, turn_spacing = _load_turns(y, p)
             while fired < 0 and t0 + ta < t_end:
-                tb = min(ta + max(dwell_step, dwell_piece), t_end - t0)
+                tb = min(turn, t_end - t0)
+                if tb == turn:
+                    turn += turn_spacing
                 _dwell_state(tb, y_start, p, probe)
-                rate_a = _event_value(5, y, p, 0.0, x_eq, rest)
-                rate_b = _event_value(5, probe, p, 0.0, x_eq, rest)
-                if ta == 0.0 or (rate_a > 0) != rising:
-                    rate_a = STAND_IN if rising else -STAND_IN  # starts on (or just past) a turn
-                turned = (rate_b <= 0.0) if rising else (rate_b >= 0.0)
-                if turned:
-                    tb = _root(1, ta, tb, rate_a, rate_b, y_start, 0.0, rcont, p, 5, 0.0, x_eq,
-                               rest, trial, 1e-15 * max(1.0, t0))
-                    _dwell_state(tb, y_start, p, probe)
-                    rising = not rising
                 gb[0] = _event_value(2, probe, p, -LOAD_TOLERANCE * weight, x_eq, rest)
                 gb[1] = _event_value(2, probe, p, force_max, x_eq, rest)
                 gb[2] = _event_value(3, probe, p, force_max, x_eq, rest)
