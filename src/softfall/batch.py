@@ -114,7 +114,7 @@ def simulate_many(base, cases, *, workers: int | None = None, chunks: int = 20, 
     for n in np.unique(rows[arc, fast.P["n"]]):
         chosen = arc & (rows[:, fast.P["n"]] == n)
         nodes[chosen], weights[chosen] = fast.quadrature(n, "bekker-arc")
-    falls = np.full((count, width, len(fast.FALL_FIELDS)), np.nan)
+    falls = np.empty((count, width, len(fast.FALL_FIELDS)))  # rows past a case's falls: NaN later
     summary = np.zeros((count, 6))
     bounds = np.linspace(0, count, min(chunks, count) + 1).astype(int)
     # the compiled kernel releases the GIL, so plain threads run chunks side by side
@@ -133,7 +133,8 @@ def _dataset(cases, falls, summary, xr):
     field = {name: index for index, name in enumerate(fast.FALL_FIELDS)}
     recorded = summary[:, 0].astype(int)
     in_run = np.arange(falls.shape[1])[None, :] < recorded[:, None]
-    values = {name: np.where(in_run, falls[:, :, index], np.nan) for name, index in field.items()}
+    falls[~in_run] = np.nan  # (in place: a copy of each field took a quarter of a batch's time)
+    values = {name: falls[:, :, index] for name, index in field.items()}
     start = values["work_soil_start"]
     end = np.where(np.arange(falls.shape[1])[None, :] + 1 < recorded[:, None],
                    np.roll(start, -1, axis=1), summary[:, 5:6])
