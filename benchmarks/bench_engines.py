@@ -9,8 +9,11 @@ Prints, all measured here and now:
   ratio, and the accuracy of each against the reference engine at rtol 1e-13 (largest relative
   error of max sinkage, max force and soil work per fall);
 * the same through ``simulate`` (the fast engine plus building the result's tables);
-* batch throughput of ``simulate_many`` on 10,000 cases, on one thread and on all cores: the paper
-  case repeated, and the 100 x 100 grid of ``examples/sweep.toml``.
+* batch throughput of ``simulate_many`` on 10,000 cases, on one thread and on all cores (best of
+  3): the paper case repeated, and the 100 x 100 grid of ``examples/sweep.toml``.
+
+What is compared is timed in turns (5 rounds of 1 reference run, 60 fast calls, 6 ``simulate``;
+3 rounds of 1 and all threads), so that a slow spell of a shared machine falls on both sides.
 
 Run: ``python benchmarks/bench_engines.py`` (about a minute, plus a compile).
 """
@@ -34,14 +37,18 @@ FIRST_CALL = ("import time, softfall; s = softfall.load_scenario({path!r}); "
               "t = time.perf_counter(); softfall.simulate(s); print(time.perf_counter() - t)")
 
 
-def timed(function, repeats, pick=statistics.median):
-    """`pick` (median, or min for the best) of `repeats` wall times of `function()` [s]."""
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return pick(times)
+def timed(functions, rounds, pick=statistics.median):
+    """`pick` (median, or min for the best) of the wall times of each function [s], in `rounds`
+    rounds that call each in turn (`calls` times, for each ``(function, calls)``): a slow spell
+    of the shared machine then falls on all of them alike."""
+    times = [[] for _ in functions]
+    for _ in range(rounds):
+        for spent, (function, calls) in zip(times, functions, strict=True):
+            for _ in range(calls):
+                start = time.perf_counter()
+                function()
+                spent.append(time.perf_counter() - start)
+    return [pick(spent) for spent in times]
 
 
 def first_call_seconds(cache_dir=None):
@@ -86,9 +93,10 @@ def main():
         nodes, weights = quadrature(scenario.soil.n, scenario.options.force_law)
         falls = np.full((scenario.run.max_falls, len(FALL_FIELDS)), np.nan)
         empty = np.empty((0, len(SAMPLE_FIELDS)))
-        reference = timed(lambda: simulate(scenario, engine="reference"), 5)  # noqa: B023
-        core = timed(lambda: simulate_case(row, nodes, weights, falls, empty), 300)  # noqa: B023
-        whole = timed(lambda: simulate(scenario), 30)  # noqa: B023
+        reference, core, whole = timed(
+            [(lambda: simulate(scenario, engine="reference"), 1),  # noqa: B023
+             (lambda: simulate_case(row, nodes, weights, falls, empty), 60),  # noqa: B023
+             (lambda: simulate(scenario), 6)], rounds=5)  # noqa: B023
         errors = [worst_error(simulate(scenario, engine=engine).falls, truth)
                   for engine in ("reference", "fast")]
         print(f"{rtol:>6.0e} {reference * 1e3:>8.1f} ms {core * 1e6:>6.0f} us "
@@ -105,11 +113,10 @@ def main():
         scenario = with_rtol(base, rtol)
         simulate_many(scenario, grid.iloc[:50])
         for name, cases in batches.items():
-            rates = []
-            for threads in (1, cores):
-                seconds = timed(lambda: simulate_many(scenario, cases, workers=threads),  # noqa: B023
-                                3, min)
-                rates.append(len(cases) / seconds)
+            seconds = timed([(lambda threads=threads: simulate_many(scenario, cases,  # noqa: B023
+                                                                    workers=threads), 1)
+                             for threads in (1, cores)], rounds=3, pick=min)
+            rates = [len(cases) / spent for spent in seconds]
             print(f"  rtol {rtol:g}, {name:<26} {rates[0]:>8,.0f} (1 thread) {rates[1]:>8,.0f} "
                   f"({cores} threads)")
 
