@@ -179,6 +179,30 @@ def test_hop_from_a_load_just_past_the_lift_off_threshold(paper, drop_height, da
     assert disagreement(reference, fast) < 1e-6
 
 
+@pytest.mark.parametrize(("drop_height", "damping"), [
+    (0.05878787878787879, 76.76767676767678), (0.276969696969697, 8.080808080808081)])
+def test_a_shallow_dip_of_the_wheel_speed_through_zero_is_found(paper, drop_height, damping):
+    # Points of the example sweep's grid where, while sinking, the wheel's speed dips just below
+    # zero and back within one step (a fraction of a millisecond held, then sinking again): no
+    # step bound resolves such a dip, so both engines check the speed at its least value. Before,
+    # the reference engine at rtol 1e-12 (first point) and the fast one at 1e-10 (second) stepped
+    # over it: 5e-5 and 6e-4 off in max sinkage. Now every engine and tolerance agrees.
+    scenario = replace(paper, drop_height=drop_height,
+                       rover=replace(paper.rover, suspension_damping=damping))
+    runs = [("reference", 1e-12), ("reference", 1e-10), ("fast", 1e-9), ("fast", 1e-10),
+            ("fast", 1e-11)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        results = [simulate(replace(scenario, run=replace(scenario.run, rtol=rtol)),
+                            engine=engine) for engine, rtol in runs]
+    tight = results[0]
+    assert (tight.timeseries.groupby("fall")["stage"].apply(
+        lambda stages: ((stages.shift() == "dwell") & (stages == "sinkage")).sum()) > 0).any()
+    for result in results[1:]:
+        assert len(result.falls) == len(tight.falls)
+        assert disagreement(tight, result) < 1e-6
+
+
 @pytest.mark.parametrize("phase", [5.0, 25.0, 100.0, 1000.0])
 def test_overdamped_oscillator_over_long_pieces(phase):
     # Dwell and flight pieces can now span many time constants; the closed form must neither

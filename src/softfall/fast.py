@@ -61,6 +61,8 @@ TERMINATIONS = ("t_end", "max_falls", "rest")
 WIDE_CONTACT, EXTRAPOLATED, LINE_RAISED = 1, 2, 4
 
 SINKAGE, DWELL, PULL_OUT, ELASTIC = 1, 2, 3, 4
+#: The event "the wheel's acceleration on the dense output" (the slope of its speed there).
+SPEED_TURN = 6
 TRIANGLE_FACTOR = 1.4286
 STANDARD_GRAVITY = 9.80665
 DENSITY_LOW, DENSITY_HIGH = 1500.0, 1800.0
@@ -449,7 +451,8 @@ def _root(mode, lo, hi, g_lo, g_hi, y0, h, rcont, p, kind, level, x_eq, rest, pr
         else:
             nudge = True
         _state_at(mode, mid, y0, h, rcont, p, probe)
-        g_mid = _event_value(kind, probe, p, level, x_eq, rest)
+        g_mid = (_dense_slope(mid, rcont, 3) if kind == SPEED_TURN
+                 else _event_value(kind, probe, p, level, x_eq, rest))
         if mode == 0:
             slope = _dense_slope(mid, rcont, 3 if kind == 0 else 1) if kind <= 1 else math.nan
         else:
@@ -697,6 +700,22 @@ def simulate_case(p, nodes, weights, falls, samples):
                                  probe, 1e-15)
                     if root < best:
                         best, fired = root, candidate
+                if stage == SINKAGE and fired != 0 and stages[0, 3] < 0.0 <= stages[STAGES, 3]:
+                    # the wheel's speed is least inside the step: if below zero there, the
+                    # deepest point was passed and left inside it (a shallow dip through zero,
+                    # which no step bound resolves), as the reference engine checks too
+                    if not dense_ready:
+                        _dense_rows(y, y_new, h, stages, p, stage, surface, soil[5], soil[6],
+                                    line, nodes, weights, trial, rcont)
+                        dense_ready = True
+                    turn = _root(0, 0.0, 1.0, h * stages[0, 3], h * stages[STAGES, 3], y, h,
+                                 rcont, p, SPEED_TURN, 0.0, x_eq, rest, probe, 1e-15)
+                    _dense(turn, h, y, rcont, probe)
+                    if probe[3] < 0.0:
+                        root = _root(0, 0.0, turn, max(y[3], STAND_IN), probe[3], y, h, rcont, p,
+                                     0, 0.0, x_eq, rest, probe, 1e-15)
+                        if root < best:
+                            best, fired = root, 0
                 if stage == ELASTIC and fired == 1:
                     # a turn beyond the line's end: the end was passed and left in this step
                     boundary = line[0] - line[1] / line[2] if ascending else line[0]

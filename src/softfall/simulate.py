@@ -243,15 +243,28 @@ class _ReferenceRun:
             return lambda z_us, y: self.load(y)
         return lambda z_us, y: np.zeros_like(z_us)
 
-    def sinkage(self, t, y):
+    def sinkage(self, t, y, slowing=None):
+        """The wheel sinking along the virgin curve, in pieces between turns of its speed (its
+        acceleration's zeros; `slowing`: whether it decelerates in this piece). At a least
+        speed below zero the deepest point was passed and left inside one step: a shallow dip
+        through zero that no step bound resolves."""
+        rhs = self._rhs_free(self.virgin_force)
+        if slowing is None:
+            slowing = rhs(t, y)[3] < 0
         solution, fired = self._integrate(
-            SINKAGE, self._rhs_free(self.virgin_force), t, y,
+            SINKAGE, rhs, t, y,
             [_event(lambda t, y: y[3], -1, start=t), _event(lambda t, y: y[1] - self.surface
-                                                    - self.radius, +1)],
+                                                    - self.radius, +1),
+             _event(lambda t, y: rhs(t, y)[3], +1 if slowing else -1, start=t)],
         )
         t, y = solution.t[-1], solution.y[:, -1].copy()
         if fired is None:
             return None
+        if fired == 2:
+            crossing = self._crossed_before_turn(solution, lambda y: -y[3]) if slowing else None
+            if crossing is None:
+                return (lambda t, y: self.sinkage(t, y, slowing=not slowing)), t, y
+            t, y, fired = crossing[0], crossing[1].copy(), 0
         depth = y[1] - self.surface
         if fired == 1:
             raise beyond_radius(depth, self.radius)
