@@ -13,7 +13,9 @@ What differs from the reference engine is only how the equations are solved:
   the sign change's bracket where the slope is known (the closed forms; the dense output's
   velocity and depth, from its polynomial), else by the Illinois method; steps are bounded by a
   twentieth of the shortest natural period (on Wong's line, of the line's own), as in the
-  reference engine, so that a short hop is not stepped over;
+  reference engine, so that a short hop is not stepped over; while sinking, the wheel's speed is
+  also checked at its least value inside a step, as a shallow dip through zero can be shorter
+  than any bound;
 * closed-form stages are searched in pieces that can hold at most one crossing of each
   boundary: in dwell, from turn to turn of the load (the load's rate solves the sprung mass's
   oscillator equation, so its zeros are in closed form, half a damped period apart); in
@@ -61,7 +63,8 @@ TERMINATIONS = ("t_end", "max_falls", "rest")
 WIDE_CONTACT, EXTRAPOLATED, LINE_RAISED = 1, 2, 4
 
 SINKAGE, DWELL, PULL_OUT, ELASTIC = 1, 2, 3, 4
-#: The event "the wheel's acceleration on the dense output" (the slope of its speed there).
+#: Event kind of :func:`_root` (beside those of :func:`_event_value`): the wheel's acceleration
+#: on the dense output, i.e. the slope of its speed there, whose zero is the least speed.
 SPEED_TURN = 6
 TRIANGLE_FACTOR = 1.4286
 STANDARD_GRAVITY = 9.80665
@@ -748,7 +751,7 @@ def simulate_case(p, nodes, weights, falls, samples):
                 h_last = h
                 # scipy's rule (no growth right after a rejected step). Where the bound is
                 # reached (0.9 err^(-1/8) h >= stage_step, i.e. err <= reach^8), a branch sets
-                # it: the next step then need not wait for err's roots (a case ~6% quicker)
+                # it: the next step then need not wait for err's roots (~6% a case at rtol 1e-8)
                 reach = 0.9 * h / stage_step
                 reach *= reach
                 reach *= reach

@@ -4,7 +4,9 @@ Readable rather than fast: each stage of a fall (MODEL.md, "the three stages") i
 scipy's ``solve_ivp`` (DOP853) with its own right-hand side, and every stage boundary is a
 terminal event located by root finding on the dense output. Steps are bounded by a twentieth of
 the shortest natural period, so that an event function that crosses zero twice (a short hop) is
-not stepped over.
+not stepped over; where a crossing and its return can be closer than any bound (a shallow dip
+of the wheel's speed through zero while sinking), the stage is split at the turns of the
+quantity and checked there.
 
 State ``y = [z_s, z_us, v_s, v_us, W_soil, W_damper]``: displacements [m] positive downward from
 the position at first contact, velocities [m/s], and the work done on the soil and in the damper
