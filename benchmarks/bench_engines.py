@@ -15,7 +15,7 @@ Prints, all measured here and now:
 What is compared is timed in turns (5 rounds of 1 reference run, 60 fast calls, 6 ``simulate``;
 3 rounds of 1 and all threads), so that a slow spell of a shared machine falls on both sides.
 
-Run: ``python benchmarks/bench_engines.py`` (about a minute, plus a compile).
+Run: ``python benchmarks/bench_engines.py`` (about 20 s, plus the compile it measures).
 """
 
 import os
