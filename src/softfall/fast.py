@@ -554,8 +554,9 @@ def simulate_case(p, nodes, weights, falls, samples):
     tangent = (n + 0.5) * soil[6] * s_static ** (n - 0.5)
     omega_squared = max(omega_squared, tangent / m_us)
     max_step = STEP_FRACTION * 2.0 * math.pi / math.sqrt(omega_squared)
-    # closed-form stages: pieces as long as their events allow (see the loops), at least the
-    # twentieths of their oscillators' periods (also the resolution of a recorded series)
+    # closed-form stages: pieces as long as their events allow (see the loops); flight pieces at
+    # least a twentieth of its oscillator's period, dwell pieces from turn to turn of the load.
+    # The twentieths are also the resolution of a recorded series
     flight_step = STEP_FRACTION * 2.0 * math.pi / math.sqrt(k_s * (1.0 / m_s + 1.0 / m_us))
     dwell_step = STEP_FRACTION * 2.0 * math.pi / math.sqrt(k_s / m_s)
     total, reduced = m_s + m_us, m_s * m_us / (m_s + m_us)
