@@ -35,7 +35,7 @@ BAD_INPUTS = {
     "negative stiffness": (_replace("= 40000.0", "= -1.0"),
                            "suspension_stiffness [N/m] = -1.0: must be > 0"),
     "zero width": (_replace('"width [m]" = 0.15', '"width [m]" = 0'),
-                   "width [m] = 0.0: must be > 0"),
+                   "width [m] = 0: must be > 0"),
     "negative radius": (_replace('"radius [m]" = 0.20', '"radius [m]" = -0.2'),
                         "radius [m] = -0.2: must be > 0"),
     "n zero": (_replace('"n [-]" = 1.0', '"n [-]" = 0.0'), "n [-] = 0.0: must be > 0"),

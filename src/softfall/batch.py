@@ -16,24 +16,18 @@ import pandas as pd
 from . import fast
 from .errors import SoftfallInputError
 from .results import FALL_COLUMNS
+from .rules import RULES, check_table_size
 from .units import split_key
 
-#: Rules for numeric case columns: name -> "positive" or "nonnegative" (others: finite).
-RULES = {
-    "sprung_mass": "positive", "unsprung_mass": "positive", "suspension_stiffness": "positive",
-    "suspension_damping": "nonnegative", "gravity": "positive", "radius": "positive",
-    "width": "positive", "drop_height": "nonnegative", "n": "positive", "cohesion": "nonnegative",
-    "density": "positive", "multipass_k1": "positive", "multipass_k2": "nonnegative",
-    "multipass_k3": "nonnegative", "wong_k0": "nonnegative", "wong_kuA": "nonnegative",
-    "slip": "nonnegative", "t_end": "positive", "rtol": "positive", "max_falls": "positive",
-}
 CHOICES = {"force_law": fast.LAWS, "memory": fast.MEMORIES, "soil_change": fast.SOIL_CHANGES}
 NUMERIC = tuple(name for name in fast.PARAMETERS if name not in CHOICES
                 and name not in ("reece_gravity_scaling", "wide_contact_error"))
 
 
-def case_matrix(base, cases: pd.DataFrame) -> np.ndarray:
-    """One row of fast-engine parameters per case, checked column by column."""
+def case_matrix(base, cases: pd.DataFrame, where: str = "cases") -> np.ndarray:
+    """One row of fast-engine parameters per case, checked column by column (by the rules of
+    :mod:`softfall.rules`, as a scenario's fields are) and as rows the engine can run; `where`
+    names the cases in errors."""
     rows = np.tile(fast.parameters_of(base), (len(cases), 1))
     for column in cases.columns:
         values = cases[column].to_numpy()
@@ -42,38 +36,26 @@ def case_matrix(base, cases: pd.DataFrame) -> np.ndarray:
             bad = [v for v in pd.unique(values) if v not in allowed]
             if bad:
                 raise SoftfallInputError(
-                    f"cases.{column} = {bad[0]!r}: must be one of {', '.join(allowed)}")
+                    f"{where}.{column} = {bad[0]!r}: must be one of {', '.join(allowed)}")
             rows[:, fast.P[column]] = [allowed.index(v) for v in values]
             continue
         if column not in NUMERIC:
             allowed = ", ".join(NUMERIC + tuple(CHOICES))
-            raise SoftfallInputError(f"cases column {column!r} is unknown; allowed: {allowed}")
-        try:
-            values = values.astype(float)
-        except (TypeError, ValueError):
-            raise SoftfallInputError(f"cases.{column}: must hold numbers") from None
-        rule = RULES.get(column)
-        bad = ~np.isfinite(values)
-        if rule == "positive":
-            bad |= ~(values > 0)
-        elif rule == "nonnegative":
-            bad |= ~(values >= 0)
-        if bad.any():
-            index = int(np.argmax(bad))
-            allowed = {"positive": "a finite number > 0", "nonnegative": "a finite number >= 0"}
-            raise SoftfallInputError(f"cases.{column}[{index}] = {float(values[index])!r}: must be "
-                                     f"{allowed.get(rule, 'a finite number')}")
-        rows[:, fast.P[column]] = values
-    _check_rows(rows, base)
+            raise SoftfallInputError(f"{where} column {column!r} is unknown; allowed: {allowed}")
+        rows[:, fast.P[column]] = RULES[column].check_array(f"{where}.{column}", values)
+    _check_rows(rows, base, where)
     return rows
 
 
-def _check_rows(rows, base):
+def _check_rows(rows, base, where):
     column = fast.P
+    check_table_size(where, len(rows), int(rows[:, column["max_falls"]].max(initial=1)),
+                     len(fast.FALL_FIELDS))
     stiff = rows[:, column["k_c"]] / rows[:, column["width"]] + rows[:, column["k_phi"]]
     if np.any(stiff <= 0):
         index = int(np.argmax(stiff <= 0))
-        raise SoftfallInputError(f"case {index}: k_c/b + k_phi = {stiff[index]:.6g}: must be > 0")
+        raise SoftfallInputError(f"{where}[{index}]: k_c/b + k_phi = {stiff[index]:.6g}: "
+                                 "must be > 0")
     wong = rows[:, column["memory"]] == fast.MEMORIES.index("wong")
     if np.any(wong & np.isnan(rows[:, column["wong_k0"]] + rows[:, column["wong_kuA"]])):
         raise SoftfallInputError("memory 'wong' needs wong_k0 and wong_kuA (soil or cases)")
@@ -85,6 +67,7 @@ def _check_rows(rows, base):
     if np.any(law) and base.soil.moduli != "density-law":
         raise SoftfallInputError("soil_change 'density-law' needs a base soil whose moduli come "
                                  "from the density law")
+    fast.check_run_lengths(rows, lambda index: f"{where}[{index}]")
 
 
 def available_cores() -> int:
@@ -92,22 +75,34 @@ def available_cores() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
 
 
-def simulate_many(base, cases, *, workers: int | None = None, chunks: int = 20, progress=None):
+def simulate_many(base, cases, *, workers: int | None = None, chunk_size: int | None = None,
+                  progress=None):
     """Run every case (rows of `cases` overriding `base`) on the fast engine, in parallel on
-    `workers` threads (default: every available core), in `chunks` pieces of work.
+    `workers` threads (default: every available core), `chunk_size` cases at a time (default:
+    up to 500, so that a Ctrl-C stops the batch within a fraction of a second).
 
     Returns an xarray Dataset with dims ``case`` and ``fall``: the per-fall quantities of
     :data:`softfall.results.FALL_COLUMNS` (units as attributes), per case the number of falls,
     the termination, error code and energy residual, and each case input as a coordinate
     ``input_<column>``. A case
     whose run stopped on an error (``error`` > 0, see ``error`` attributes) keeps what it had
-    recorded. `progress`, if given, is called with the fraction done after each chunk.
+    recorded. `progress`, if given, is called with the number of cases done after each chunk.
+    The results do not depend on `workers` or `chunk_size`: each case runs alone.
     """
-    import xarray as xr
-
     cases = pd.DataFrame(cases).reset_index(drop=True)
     rows = case_matrix(base, cases)
-    count, width = len(rows), int(rows[:, fast.P["max_falls"]].max())
+    return batch_dataset(cases, *run_rows(rows, workers, chunk_size, progress))
+
+
+def run_rows(rows, workers=None, chunk_size=None, progress=None):
+    """The per-fall table and summary of checked parameter rows (see :func:`case_matrix`).
+
+    On KeyboardInterrupt the chunks not yet started are cancelled and the running ones (a
+    fraction of a second each) are let finish before it propagates.
+    """
+    count, width = len(rows), int(rows[:, fast.P["max_falls"]].max(initial=1))
+    workers = workers or available_cores()
+    chunk_size = chunk_size or int(np.clip(np.ceil(count / (8 * workers)), 1, 500))
     nodes = np.zeros((count, 24))
     weights = np.zeros((count, 24))
     arc = rows[:, fast.P["force_law"]] == fast.LAWS.index("bekker-arc")
@@ -116,20 +111,28 @@ def simulate_many(base, cases, *, workers: int | None = None, chunks: int = 20, 
         nodes[chosen], weights[chosen] = fast.quadrature(n, "bekker-arc")
     falls = np.empty((count, width, len(fast.FALL_FIELDS)))  # rows past a case's falls: NaN later
     summary = np.zeros((count, 6))
-    bounds = np.linspace(0, count, min(chunks, count) + 1).astype(int)
     # the compiled kernel releases the GIL, so plain threads run chunks side by side
-    with ThreadPoolExecutor(workers or available_cores()) as pool:
-        running = [pool.submit(fast.simulate_rows, rows[low:high], nodes[low:high],
-                               weights[low:high], falls[low:high], summary[low:high])
-                   for low, high in zip(bounds[:-1], bounds[1:], strict=True)]
-        for done, chunk in enumerate(as_completed(running), start=1):
+    pool = ThreadPoolExecutor(workers)
+    try:
+        running = {pool.submit(fast.simulate_rows, rows[low:low + chunk_size],
+                               nodes[low:low + chunk_size], weights[low:low + chunk_size],
+                               falls[low:low + chunk_size], summary[low:low + chunk_size]):
+                   min(chunk_size, count - low) for low in range(0, count, chunk_size)}
+        done = 0
+        for chunk in as_completed(running):
             chunk.result()
+            done += running[chunk]
             if progress:
-                progress(done / len(running))
-    return _dataset(cases, falls, summary, xr)
+                progress(done)
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+    return falls, summary
 
 
-def _dataset(cases, falls, summary, xr):
+def batch_dataset(cases, falls, summary):
+    """The Dataset of :func:`simulate_many` from :func:`run_rows`'s table and summary."""
+    import xarray as xr
+
     field = {name: index for index, name in enumerate(fast.FALL_FIELDS)}
     recorded = summary[:, 0].astype(int)
     in_run = np.arange(falls.shape[1])[None, :] < recorded[:, None]
@@ -151,8 +154,8 @@ def _dataset(cases, falls, summary, xr):
     data["termination"] = ("case", summary[:, 1].astype(np.int8),
                            {"flag_values": [0, 1, 2], "flag_meanings": " ".join(fast.TERMINATIONS)})
     data["error"] = ("case", summary[:, 2].astype(np.int8),
-                     {"flag_values": [0, 1, 2],
-                      "flag_meanings": "none sinkage_beyond_radius contact_past_45_degrees"})
+                     {"flag_values": list(range(len(fast.ERRORS))),
+                      "flag_meanings": " ".join(fast.ERRORS)})
     data["warnings"] = ("case", summary[:, 3].astype(np.int8),
                         {"flag_masks": [1, 2, 4], "flag_meanings":
                          "contact_past_45_degrees density_law_extrapolated unloading_line_raised"})

@@ -17,6 +17,8 @@ from rich.markup import escape
 from rich.table import Table
 
 from .errors import SoftfallInputError
+from .outputs import prepare_outputs, write_set
+from .rules import RULES
 
 #: Wide enough for the per-fall table when the output is a file or a pipe.
 PIPE_WIDTH = 160
@@ -41,22 +43,56 @@ SHOWN_COLUMNS = (
 )
 
 
+def say_error(message: str) -> None:
+    """One line on stderr: ``error: message``."""
+    errors.print(f"[bold red]error:[/] {escape(message)}", highlight=False, soft_wrap=True)
+
+
 def clean_errors(command):
-    """Turn SoftfallInputError into one line on stderr and exit status 2, without traceback."""
+    """Turn SoftfallInputError into one line on stderr and exit status 2, without traceback;
+    Ctrl-C into one line and exit status 130 (its work cancelled, temporary files removed on
+    the way out: nothing is left under an output's final name)."""
 
     @functools.wraps(command)
     def wrapper(*args, **kwargs):
         try:
             return command(*args, **kwargs)
         except SoftfallInputError as error:
-            errors.print(f"[bold red]error:[/] {escape(str(error))}", highlight=False,
-                         soft_wrap=True)
+            say_error(str(error))
             sys.exit(2)
+        except KeyboardInterrupt:
+            say_interrupted()
+            sys.exit(130)
 
     return wrapper
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+def say_interrupted() -> None:
+    errors.print("[yellow]interrupted:[/] stopped; no output was written", highlight=False)
+
+
+class OneLineGroup(click.Group):
+    """Click's group, but a usage error is one line (exit 2), and so is a Ctrl-C outside a
+    command (exit 130)."""
+
+    def main(self, *args, **kwargs):
+        kwargs["standalone_mode"] = False
+        try:
+            code = super().main(*args, **kwargs)
+        except click.UsageError as error:
+            hint = f" (see '{error.ctx.command_path} --help')" if error.ctx else ""
+            say_error(error.format_message().replace("\n", " ") + hint)
+            sys.exit(2)
+        except click.ClickException as error:
+            say_error(error.format_message())
+            sys.exit(error.exit_code)
+        except (KeyboardInterrupt, click.exceptions.Abort):
+            say_interrupted()
+            sys.exit(130)
+        sys.exit(code or 0)
+
+
+@click.group(cls=OneLineGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="softfall")
 def main():
     """Predict what happens when a rover's wheel falls onto soft soil, again and again."""
@@ -98,10 +134,13 @@ def fall_table(falls, title: str) -> Table:
 @clean_errors
 def run(scenario, out_dir, force, engine):
     """Simulate SCENARIO (a TOML file) and print the per-fall table and the energy residual."""
+    from .results import RESULT_FILES
     from .scenario import load_scenario
     from .simulate import simulate
 
     loaded = load_scenario(scenario)
+    if out_dir is not None:
+        prepare_outputs(out_dir, RESULT_FILES, force)
     if engine == "fast":
         load_fast_engine()
     with warnings.catch_warnings():
@@ -133,16 +172,23 @@ def paper(scenario_path, out_dir, force):
     """Reproduce the paper's figures, tables and claims in one report (HTML and Markdown)."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from .report import build_report, refuse_clobber
+    from .report import build_report
 
-    refuse_clobber(out_dir, force)
-    with Progress(TextColumn("{task.description:<40}"), BarColumn(), TimeElapsedColumn(),
-                  console=errors) as bar:
-        task = bar.add_task("paper report", total=1.0)
-        report = build_report(scenario_path, out_dir, force=force,
+    prepare_outputs(out_dir, ("report.html", "report.md"), force)
+    bar = Progress(TextColumn("{task.description:<40}"), BarColumn(), TimeElapsedColumn(),
+                   console=errors, transient=True)
+    task = bar.add_task("paper report", total=1.0)
+
+    def start():  # once the inputs are checked: no progress is shown for a refusal
+        load_fast_engine()
+        bar.start()
+
+    try:
+        report = build_report(scenario_path, out_dir, force=force, before_run=start,
                               progress=lambda what, done: bar.update(task, completed=done,
-                                                                     description=what),
-                              before_run=load_fast_engine)
+                                                                     description=what))
+    finally:
+        bar.stop()
     console.print(f"wrote {report} (open it in a browser), {out_dir / 'report.md'}, and the "
                   f"data of every figure and table under {out_dir}", highlight=False)
 
@@ -157,15 +203,17 @@ def sweep(spec, out_dir, force):
     """Run the cases of a sweep SPEC (TOML) on the fast engine, in parallel."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
 
-    from .sweep import run_sweep
+    from .sweep import plan_sweep, run_sweep
 
-    with Progress(BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), console=errors) as bar:
-        task = bar.add_task("cases", total=100)
-        dataset, written = run_sweep(spec, out_dir, force=force, progress=lambda done: bar.update(
-            task, completed=100 * done), before_run=load_fast_engine)
+    plan = plan_sweep(spec, out_dir, force)
+    load_fast_engine()
+    with Progress(BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), console=errors,
+                  transient=True) as bar:
+        task = bar.add_task("cases", total=len(plan.cases))
+        dataset = run_sweep(plan, progress=lambda done: bar.update(task, completed=done))
     failed = int((dataset["error"] > 0).sum())
     console.print(f"{dataset.sizes['case']} cases, {failed} stopped on an error; wrote "
-                  + ", ".join(str(p) for p in written), highlight=False)
+                  + ", ".join(str(p) for p in plan.targets), highlight=False)
 
 
 @main.command()
@@ -183,13 +231,10 @@ def sweep(spec, out_dir, force):
 def fit(data, model, out_dir, cohesion, unit_weight, force):
     """Fit soil parameters to plate-sinkage (bevameter) tests in DATA (CSV)."""
     from . import fit as fitting
-    from .results import write_atomically
 
-    targets = [out_dir / name for name in ("soil.toml", "fit.png", "summary.csv")]
-    for target in targets:
-        if target.exists() and not force:
-            raise SoftfallInputError(f"output {str(target)!r} exists; refusing to overwrite "
-                                     "(use --force)")
+    cohesion = RULES["cohesion"].check("--cohesion", cohesion)
+    unit_weight = RULES["unit_weight"].check("--unit-weight", unit_weight)
+    targets = prepare_outputs(out_dir, ("soil.toml", "fit.png", "summary.csv"), force)
     table = fitting.read_plate_tests(data)
     models = fitting.MODELS if model == "all" else (model,)
     if model == "all" and not (cohesion > 0 and unit_weight > 0):
@@ -213,12 +258,12 @@ def fit(data, model, out_dir, cohesion, unit_weight, force):
         for message in result.warnings:
             errors.print(f"[yellow]warning:[/] {escape(message)}", highlight=False,
                          soft_wrap=True)
-    out_dir.mkdir(parents=True, exist_ok=True)
     text = fitting.soil_file_text(fits["bekker"], Path(data).name, cohesion, fits.get("wong"))
-    write_atomically(targets[0], lambda p: Path(p).write_text(text))
     figure = fitting.plot_fits(table, fits["bekker"])
-    write_atomically(targets[1], lambda p: figure.savefig(p, dpi=120, format="png"))
-    write_atomically(targets[2], lambda p: summary.to_csv(p, index=False))
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_set({targets[0]: lambda p: Path(p).write_text(text),
+               targets[1]: lambda p: figure.savefig(p, dpi=120, format="png"),
+               targets[2]: lambda p: summary.to_csv(p, index=False)})
     console.print("wrote " + ", ".join(str(t) for t in targets), highlight=False)
 
 
@@ -244,28 +289,36 @@ def synth_bevameter(soil_name, sizes, circular, noise, seed, unload_at, k0, kua,
     from dataclasses import replace
 
     from .fit import synthetic_plate_tests
-    from .results import write_atomically
+    from .outputs import write_atomically
     from .soils import get_soil
 
-    if out_file.exists() and not force:
-        raise SoftfallInputError(f"output {str(out_file)!r} exists; refusing to overwrite "
-                                 "(use --force)")
-    try:
-        plate_sizes = [float(v) for v in sizes.split(",")]
-        turns = [float(v) for v in unload_at.split(",") if v.strip()]
-    except ValueError:
-        raise SoftfallInputError(f"--sizes {sizes!r} / --unload-at {unload_at!r}: must be "
-                                 "comma-separated numbers") from None
     soil = get_soil(soil_name)
+    plate_sizes = _numbers("--sizes", sizes, RULES["plate_size"])
+    if not plate_sizes:
+        raise SoftfallInputError(f"--sizes {sizes!r}: give one or more plate sizes [m]")
+    turns = _numbers("--unload-at", unload_at, RULES["plate_size"])
+    noise = RULES["noise"].check("--noise", noise)
+    seed = int(RULES["seed"].check("--seed", seed))
     if turns:
         if k0 is None or kua is None:
             raise SoftfallInputError("--unload-at needs --k0 and --kua (Wong's moduli)")
-        soil = replace(soil, wong_k0=k0, wong_kuA=kua)
+        soil = replace(soil, wong_k0=RULES["wong_k0"].check("--k0", k0),
+                       wong_kuA=RULES["wong_kuA"].check("--kua", kua))
+    (target,) = prepare_outputs(out_file.parent, (out_file.name,), force)
     frame = synthetic_plate_tests(soil, plate_sizes, "circular" if circular else "rectangular",
                                   noise=noise, seed=seed, unload_at=turns)
-    write_atomically(out_file, lambda p: frame.to_csv(p, index=False))
+    write_atomically(target, lambda p: frame.to_csv(p, index=False))
     console.print(f"wrote {len(frame)} readings of {soil_name!r} to {out_file}",
                   highlight=False)
+
+
+def _numbers(option: str, text: str, rule) -> list[float]:
+    """The comma-separated numbers of an option, each checked by `rule`."""
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise SoftfallInputError(f"{option} {text!r}: must be comma-separated numbers") from None
+    return [rule.check(option, value) for value in values]
 
 
 @main.command()

@@ -21,21 +21,5 @@ class ExtrapolationWarning(UserWarning):
     """A fitted law (the density law, Eqs. 13-14) was used outside the range it was fitted on."""
 
 
-def require_finite(field: str, value, *, positive: bool = False, nonnegative: bool = False):
-    """Return `value` as float, or raise SoftfallInputError naming `field`, `value` and the rule."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise SoftfallInputError(
-            f"{field} = {value!r}: must be a number, got {type(value).__name__}"
-        )
-    value = float(value)
-    if value != value or value in (float("inf"), float("-inf")):
-        raise SoftfallInputError(f"{field} = {value!r}: must be a finite number")
-    if positive and not value > 0:
-        raise SoftfallInputError(f"{field} = {value!r}: must be > 0")
-    if nonnegative and not value >= 0:
-        raise SoftfallInputError(f"{field} = {value!r}: must be >= 0")
-    return value
-
-
 class UnloadingLineWarning(UserWarning):
     """Wong's unloading stiffness was too soft to keep the soil from giving back energy."""

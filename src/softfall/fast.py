@@ -59,6 +59,13 @@ SAMPLE_FIELDS = ("time", "z_s", "z_us", "v_s", "v_us", "soil_force", "sinkage", 
                  "fall", "soil_work", "damper_work", "impact")
 
 TERMINATIONS = ("t_end", "max_falls", "rest")
+#: Error codes of a case (0: none). "step_budget": the run took more than :data:`MAX_STEPS`
+#: steps and pieces; "bad_arrays": the arrays it was given cannot hold its falls.
+ERRORS = ("none", "sinkage_beyond_radius", "contact_past_45_degrees", "step_budget",
+          "bad_arrays")
+#: Most integration steps and closed-form pieces a case may take: a guard, far above what a
+#: run within softfall.rules.MAX_PERIODS needs (20 steps a period), against a run that cannot end.
+MAX_STEPS = 20_000_000
 #: Warning flags (bits).
 WIDE_CONTACT, EXTRAPOLATED, LINE_RAISED = 1, 2, 4
 
@@ -129,6 +136,24 @@ def _soil_of_fall(p, fall):
     k_z = TRIANGLE_FACTOR * math.sqrt(radius) * diameter * (k_c + width * k_phi)
     return (density, density * gravity, cohesion, k_c, k_phi, pressure_coefficient, k_z,
             extrapolated)
+
+
+@njit(**COMPILED)
+def shortest_period(p, k_z):
+    """Shortest natural period [s] of a case: the suspension's relative mode, or the wheel on
+    the soil linearised at its static sinkage (Eq. 24), as the reference engine's."""
+    m_s, m_us, k_s, g, radius, n = p[0], p[1], p[2], p[4], p[5], p[8]
+    omega_squared = k_s * (1.0 / m_s + 1.0 / m_us)
+    s_static = min(((m_s + m_us) * g / k_z) ** (1.0 / (n + 0.5)), radius)
+    tangent = (n + 0.5) * k_z * s_static ** (n - 0.5)
+    return 2.0 * math.pi / math.sqrt(max(omega_squared, tangent / m_us))
+
+
+@njit(**COMPILED)
+def shortest_periods(parameters, out):
+    """:func:`shortest_period` of each row of `parameters`, at its first fall's soil."""
+    for case in range(parameters.shape[0]):
+        out[case] = shortest_period(parameters[case], _soil_of_fall(parameters[case], 1)[6])
 
 
 @njit(**COMPILED, inline="always")
@@ -546,14 +571,15 @@ def simulate_case(p, nodes, weights, falls, samples):
     atol = np.array([length, length, speed, speed, energy_scale, energy_scale]) * rtol * 1e-2
     e0 = 0.5 * (m_s + m_us) * v0 * v0
 
+    # the run's table must hold its falls: never write outside it, whatever the row says
+    max_falls = min(max_falls, falls.shape[0])
+    if max_falls < 1 or falls.shape[1] < len(FALL_FIELDS):
+        return 0, 0, 4, 0, 0.0, 0, 0, 0.0
     soil = _soil_of_fall(p, 1)
     flags = EXTRAPOLATED if soil[7] else 0
-    omega_squared = k_s * (1.0 / m_s + 1.0 / m_us)
     n = p[8]
-    s_static = min((weight / soil[6]) ** (1.0 / (n + 0.5)), radius)
-    tangent = (n + 0.5) * soil[6] * s_static ** (n - 0.5)
-    omega_squared = max(omega_squared, tangent / m_us)
-    max_step = STEP_FRACTION * 2.0 * math.pi / math.sqrt(omega_squared)
+    max_step = STEP_FRACTION * shortest_period(p, soil[6])
+    steps = 0  # integration steps and closed-form pieces, against MAX_STEPS
     # closed-form stages: pieces as long as their events allow (see the loops); flight pieces at
     # least a twentieth of its oscillator's period, dwell pieces from turn to turn of the load.
     # The twentieths are also the resolution of a recorded series
@@ -625,7 +651,9 @@ def simulate_case(p, nodes, weights, falls, samples):
             fired = -1
             first_step, rejected = True, False
             while True:
-                if t >= t_end:
+                steps += 1
+                if t >= t_end or steps > MAX_STEPS:
+                    error = 3 if steps > MAX_STEPS else error
                     break
                 h = min(h, stage_step, t_end - t)
                 # the stages in the order of one sum at a time (so bitwise the same), but the
@@ -841,6 +869,10 @@ def simulate_case(p, nodes, weights, falls, samples):
             # pieces from turn to turn of the load, so that L is monotone in each
             turn, turn_spacing = _load_turns(y, p)
             while fired < 0 and t0 + ta < t_end:
+                steps += 1
+                if steps > MAX_STEPS:
+                    error = 3
+                    break
                 tb = min(turn, t_end - t0)
                 if tb == turn:
                     turn += turn_spacing
@@ -918,6 +950,10 @@ def simulate_case(p, nodes, weights, falls, samples):
                     break
                 y_start[:] = y
                 while fired < 0 and t0 + ta < t_end:
+                    steps += 1
+                    if steps > MAX_STEPS:
+                        error = 3
+                        break
                     # Bounds from the suspension's oscillator (Eqs. 25-26 with F = 0), whose
                     # energy only decays: |w| <= speed, |w'| and so |w''| likewise. The wheel's
                     # speed is the centre of mass's, g t + const, less at most `swing`: while
@@ -933,7 +969,17 @@ def simulate_case(p, nodes, weights, falls, samples):
                     centre = (m_s * y[2] + m_us * y[3]) / total
                     piece = flight_step
                     if centre > swing or jerk == 0.0:  # (no oscillation: free fall with the body)
-                        piece = math.inf
+                        # v_us keeps its sign from here on, so the piece may run until the
+                        # wheel must have touched: |w| <= amplitude puts it within
+                        # m_s/M amplitude of the centre, which falls freely. (Not to t_end:
+                        # a piece scaled by t_end made the touch's root depend on it.)
+                        amplitude = math.sqrt(energy / k_s)
+                        reach = max(touch_depth + m_s / total * amplitude
+                                    - (m_s * y[0] + m_us * y[1]) / total, 0.0)
+                        root = math.sqrt(centre * centre + 2.0 * g * reach)
+                        by_then = (2.0 * reach / (root + centre) if centre > 0.0
+                                   else (root - centre) / g)
+                        piece = max(flight_step, (1.0 + 1e-6) * by_then)
                     elif centre < -swing:
                         piece = max(piece, (-swing - centre) / g)
                     if jerk > 0.0:
@@ -1079,28 +1125,33 @@ def quadrature(n: float, law: str):
 
 def parameters_of(scenario) -> np.ndarray:
     """A scenario as one row of :data:`PARAMETERS`."""
-    soil, rover, options = scenario.soil, scenario.rover, scenario.options
+    from .scenario import numeric_fields
 
-    def optional(value):
-        return np.nan if value is None else value
-
-    values = dict(
-        sprung_mass=rover.sprung_mass, unsprung_mass=rover.unsprung_mass,
-        suspension_stiffness=rover.suspension_stiffness,
-        suspension_damping=rover.suspension_damping, gravity=scenario.gravity,
-        radius=scenario.wheel.radius, width=scenario.wheel.width,
-        drop_height=scenario.drop_height, n=soil.n, k_c=soil.k_c, k_phi=soil.k_phi,
-        cohesion=soil.cohesion, density=optional(soil.density),
-        diameter_exponent=soil.diameter_exponent, multipass_k1=optional(soil.multipass_k1),
-        multipass_k2=optional(soil.multipass_k2), multipass_k3=optional(soil.multipass_k3),
-        wong_k0=optional(soil.wong_k0), wong_kuA=optional(soil.wong_kuA), slip=options.slip,
-        t_end=scenario.run.t_end, rtol=scenario.run.rtol, max_falls=scenario.run.max_falls,
+    options = scenario.options
+    values = {name: np.nan if value is None else value
+              for name, (_, value) in numeric_fields(scenario).items() if name in P}
+    values.update(
         force_law=LAWS.index(options.force_law), memory=MEMORIES.index(options.memory),
         soil_change=SOIL_CHANGES.index(options.soil_change),
         reece_gravity_scaling=float(options.reece_gravity_scaling),
         wide_contact_error=float(options.wide_contact == "error"),
     )
     return np.array([values[name] for name in PARAMETERS], dtype=float)
+
+
+def check_run_lengths(rows: np.ndarray, where) -> None:
+    """Refuse, before any run starts, a row whose ``t_end`` spans more than
+    :data:`softfall.rules.MAX_PERIODS` of its shortest natural period; `where(i)` names row i."""
+    from .rules import MAX_PERIODS, check_run_length
+
+    periods = np.empty(len(rows))
+    shortest_periods(rows, periods)
+    t_end = rows[:, P["t_end"]]
+    with np.errstate(invalid="ignore"):
+        bad = ~(t_end <= MAX_PERIODS * periods)
+    if bad.any():
+        index = int(np.argmax(bad))
+        check_run_length(where(index), float(t_end[index]), float(periods[index]))
 
 
 def _warnings_of(flags: int):
@@ -1134,6 +1185,13 @@ def raise_for(error: int, scenario) -> None:
         raise SoftfallInputError(
             "contact half-angle passes 45 deg, where the triangular laws stop holding, and "
             "model.wide_contact = 'error'; 'bekker-arc' holds to the wheel's radius")
+    if error == 3:
+        raise SoftfallInputError(
+            f"the run took more than {MAX_STEPS:.3g} integration steps before t_end = "
+            f"{scenario.run.t_end:g} s (a stiff Wong line or soil): lower t_end or max_falls")
+    if error == 4:
+        raise SoftfallInputError(f"run.max_falls = {scenario.run.max_falls}: the engine was "
+                                 "given no room for the falls")
 
 
 def simulate_fast(scenario, samples: int = 4096):
@@ -1146,13 +1204,14 @@ def simulate_fast(scenario, samples: int = 4096):
     from .results import build_result
 
     row = parameters_of(scenario)
+    check_run_lengths(row[None, :], lambda _: "run")
     nodes, weights = quadrature(scenario.soil.n, scenario.options.force_law)
     falls = np.full((scenario.run.max_falls, len(FALL_FIELDS)), np.nan)
     while True:
         buffer = np.empty((samples, len(SAMPLE_FIELDS)))
         count, termination, error, flags, _, recorded, needed, _ = simulate_case(
             row, nodes, weights, falls, buffer)
-        if needed <= samples:
+        if needed <= samples or error:
             break
         samples = needed + 16
     raise_for(error, scenario)

@@ -21,6 +21,8 @@ given cohesion and unit weight; Wong's unloading moduli (Eq. 8) from the unloadi
 with ``k_0, k_uA >= 0`` so that ``k_A > 0`` (standard errors by bootstrap).
 """
 
+import io
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -29,7 +31,8 @@ from scipy.optimize import least_squares, nnls
 
 from .errors import SoftfallInputError
 from .pressure_sinkage import bekker_pressure, upadhyaya_pressure, wong_unloading_modulus
-from .units import split_key, to_si
+from .rules import FINITE, NONNEGATIVE, RULES
+from .units import read_text, split_key, to_si
 
 #: Above this |correlation| of k_c and k_phi the plates are too alike to tell them apart.
 CORRELATION_LIMIT = 0.95
@@ -67,46 +70,76 @@ class Fit:
         return pd.DataFrame(rows)
 
 
+def _read_csv(path) -> pd.DataFrame:
+    """A plate-test CSV file as a DataFrame, or a one-line error naming what is wrong."""
+    text = read_text(path, "plate-test file")
+    try:
+        with warnings.catch_warnings():  # a row longer than the header: an error, not a warning
+            warnings.simplefilter("error", pd.errors.ParserWarning)
+            return pd.read_csv(io.StringIO(text), index_col=False)
+    except pd.errors.ParserWarning:
+        raise SoftfallInputError(f"plate-test file {str(path)!r}: a row has more fields than "
+                                 "the header") from None
+    except pd.errors.EmptyDataError:
+        raise SoftfallInputError(f"plate-test file {str(path)!r}: is empty (no header, no "
+                                 "readings)") from None
+    except pd.errors.ParserError as error:
+        detail = str(error).strip().splitlines()[-1]
+        raise SoftfallInputError(f"plate-test file {str(path)!r}: not a valid CSV table "
+                                 f"({detail})") from None
+
+
+def _plate_columns(data: pd.DataFrame) -> dict:
+    """The table's known columns by quantity name (SI), each given once."""
+    found, given = {}, {}
+    for column in data.columns:
+        name, unit = split_key(str(column))
+        if name in given:
+            raise SoftfallInputError(f"columns {given[name]!r} and {str(column)!r}: the same "
+                                     f"quantity {name!r} is given twice; keep one")
+        if name in UNIT_KINDS:
+            values = FINITE.check_array(f"column {str(column)!r}", data[column].to_numpy())
+            found[name] = RULES.get(name, NONNEGATIVE).check_array(
+                f"column {str(column)!r}", to_si(f"column {column!r}", values, unit,
+                                                 UNIT_KINDS[name]))
+        elif name == "cycle":
+            found[name] = RULES["count"].check_array("column 'cycle'", pd.to_numeric(
+                data[column], errors="coerce").to_numpy()).astype(int)
+        elif name in ("plate_shape", "branch"):
+            found[name] = data[column].astype(str).str.strip().to_numpy()
+        else:
+            continue
+        given[name] = str(column)
+    return found
+
+
 def read_plate_tests(data) -> pd.DataFrame:
     """Check and convert a plate-test table to SI columns ``b, shape, sinkage, pressure,
     branch, cycle``; `data` is a CSV path or a DataFrame."""
     if not isinstance(data, pd.DataFrame):
-        try:
-            data = pd.read_csv(data)
-        except FileNotFoundError:
-            raise SoftfallInputError(f"plate-test file {str(data)!r}: no such file") from None
-    found = {}
-    for column in data.columns:
-        name, unit = split_key(str(column))
-        if name in UNIT_KINDS:
-            try:
-                values = data[column].to_numpy(dtype=float)
-            except (TypeError, ValueError):
-                raise SoftfallInputError(f"column {column!r}: must hold numbers") from None
-            found[name] = to_si(f"column {column!r}", values, unit, UNIT_KINDS[name])
-        elif name in ("plate_shape", "branch", "cycle"):
-            found[name] = data[column].to_numpy()
+        data = _read_csv(data)
+    if data.empty:
+        raise SoftfallInputError("plate-test data: no readings (the table has no rows)")
+    found = _plate_columns(data)
     for name in UNIT_KINDS:
         if name not in found:
             raise SoftfallInputError(
                 f"plate-test data: missing column '{name} [unit]' (columns: plate_size [m], "
                 "plate_shape, sinkage [m], pressure [Pa], optional branch and cycle)")
-    shape = pd.Series(found.get("plate_shape", ["rectangular"] * len(data))).astype(str)
+    shape = pd.Series(found.get("plate_shape", ["rectangular"] * len(data)))
     if not shape.isin(["rectangular", "circular"]).all():
         bad = shape[~shape.isin(["rectangular", "circular"])].iloc[0]
         raise SoftfallInputError(f"column 'plate_shape': {bad!r} is not 'rectangular' or "
                                  "'circular'")
-    branch = pd.Series(found.get("branch", ["loading"] * len(data))).astype(str)
+    branch = pd.Series(found.get("branch", ["loading"] * len(data)))
     if not branch.isin(["loading", "unloading"]).all():
-        raise SoftfallInputError("column 'branch': values must be 'loading' or 'unloading'")
+        bad = branch[~branch.isin(["loading", "unloading"])].iloc[0]
+        raise SoftfallInputError(f"column 'branch': {bad!r} is not 'loading' or 'unloading'")
     table = pd.DataFrame({
         "b": np.where(shape == "circular", found["plate_size"] / 2, found["plate_size"]),
         "shape": shape, "sinkage": found["sinkage"], "pressure": found["pressure"],
         "branch": branch, "cycle": found.get("cycle", np.ones(len(data), dtype=int)),
     })
-    for name in ("b", "sinkage", "pressure"):
-        if not np.all(np.isfinite(table[name])) or np.any(table[name] < 0):
-            raise SoftfallInputError(f"column {name!r}: values must be finite and >= 0")
     for (b, cycle), group in table[table["branch"] == "loading"].groupby(["b", "cycle"]):
         if np.any(np.diff(group["sinkage"].to_numpy()) <= 0):
             raise SoftfallInputError(
@@ -116,8 +149,15 @@ def read_plate_tests(data) -> pd.DataFrame:
 
 
 def _loading(table):
+    """Plate size, sinkage and pressure of the loading readings a fit can use (both > 0), at
+    least two on each plate (a line through them in log-log)."""
     chosen = table[(table["branch"] == "loading") & (table["sinkage"] > 0)
                    & (table["pressure"] > 0)]
+    counts = chosen.groupby("b").size()
+    if len(counts) == 0 or counts.min() < 2:
+        raise SoftfallInputError(
+            "plate-test data: each plate needs two or more loading readings with sinkage > 0 "
+            f"and pressure > 0; found {dict(counts.items()) or 'none'} (by plate b [m])")
     return chosen["b"].to_numpy(), chosen["sinkage"].to_numpy(), chosen["pressure"].to_numpy()
 
 
@@ -309,6 +349,14 @@ def synthetic_plate_tests(soil, plate_sizes=(0.05, 0.2), shape="rectangular", ma
     (needs the soil's ``wong_k0``, ``wong_kuA``). Pressures carry lognormal noise of relative
     size `noise`. Returns the columns :func:`read_plate_tests` expects.
     """
+    for turn in unload_at:
+        if not 0 < turn < max_sinkage:
+            raise SoftfallInputError(f"unload_at = {turn!r} m: must be in (0, {max_sinkage:g}) m,"
+                                     " below the test's depth")
+        if not wong_unloading_modulus(turn, soil.wong_k0, soil.wong_kuA) > 0:
+            raise SoftfallInputError(
+                f"wong_k0 = {soil.wong_k0!r}, wong_kuA = {soil.wong_kuA!r}: Wong's k_A = k_0 + "
+                f"k_uA z_A must be > 0 at z_A = {turn:g} m")
     rng = np.random.default_rng(seed)
     rows = []
     for size in plate_sizes:

@@ -20,7 +20,7 @@ import pandas as pd
 
 from . import plots
 from .errors import SoftfallInputError
-from .results import write_atomically
+from .outputs import write_atomically
 from .scenario import Scenario, load_scenario
 from .simulate import simulate
 from .soil_change import STANDARD_GRAVITY, multipass_factor

@@ -6,20 +6,20 @@ atomically, and refuses to overwrite existing files unless asked.
 """
 
 import json
-import os
-import tempfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from .errors import SoftfallInputError
+from .outputs import prepare_outputs, write_set
 from .units import split_key
 
 #: Stage codes of the engines and their names in the time series (MODEL.md, the three stages,
 #: and Wong's elastic line).
 STAGES = {1: "sinkage", 2: "dwell", 3: "pull-out", 4: "elastic"}
+#: The files :meth:`SimulationResult.save` writes.
+RESULT_FILES = ("falls.csv", "timeseries.csv", "energy.csv", "result.nc")
 
 FALL_COLUMNS = {
     "fall": "fall",
@@ -106,41 +106,21 @@ class SimulationResult:
     def save(self, out_dir, force: bool = False) -> list[Path]:
         """Write ``falls.csv``, ``timeseries.csv``, ``energy.csv`` and ``result.nc``.
 
-        Refuses, before writing anything, if any of them exists and `force` is false. Each file
-        is written to a temporary name in `out_dir` and renamed, so none is ever half written.
+        Refuses, before writing anything, if any of them exists and `force` is false (see
+        :func:`softfall.outputs.prepare_outputs`); the set is written by
+        :func:`softfall.outputs.write_set`, so none is ever half written.
         """
         out_dir = Path(out_dir)
-        targets = {name: out_dir / name for name in
-                   ("falls.csv", "timeseries.csv", "energy.csv", "result.nc")}
-        existing = [str(p) for p in targets.values() if p.exists()]
-        if existing and not force:
-            raise SoftfallInputError(
-                f"output {existing[0]!r} exists; refusing to overwrite (use --force)"
-            )
+        targets = dict(zip(RESULT_FILES, prepare_outputs(out_dir, RESULT_FILES, force),
+                           strict=True))
         out_dir.mkdir(parents=True, exist_ok=True)
-        writers = {
-            "falls.csv": lambda p: self.falls.to_csv(p, index=False),
-            "timeseries.csv": lambda p: self.timeseries.to_csv(p, index=False),
-            "energy.csv": lambda p: self.energy.to_csv(p, index=False),
-            "result.nc": lambda p: self.to_xarray().to_netcdf(p, engine="scipy"),
-        }
-        for name, target in targets.items():
-            write_atomically(target, writers[name])
+        write_set({
+            targets["falls.csv"]: lambda p: self.falls.to_csv(p, index=False),
+            targets["timeseries.csv"]: lambda p: self.timeseries.to_csv(p, index=False),
+            targets["energy.csv"]: lambda p: self.energy.to_csv(p, index=False),
+            targets["result.nc"]: lambda p: self.to_xarray().to_netcdf(p, engine="scipy"),
+        })
         return list(targets.values())
-
-
-def write_atomically(target: Path, write) -> None:
-    """Call ``write(temporary_path)`` then rename it onto `target` (same folder)."""
-    handle, temporary = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.")
-    os.close(handle)
-    try:
-        write(temporary)
-        os.replace(temporary, target)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-
-
 
 
 def energy_audit(scenario, series: pd.DataFrame, impact_loss) -> tuple[pd.DataFrame, float]:

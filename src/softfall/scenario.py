@@ -10,8 +10,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .errors import SoftfallInputError
+from .rules import RULES
 from .soil_change import STIFFNESS_UPDATES
-from .soils import Soil, builtin_soils, load_soil_file, pick_soil, soil_from_table, with_overrides
+from .soils import (
+    SOIL_QUANTITIES,
+    Soil,
+    builtin_soils,
+    load_soil_file,
+    pick_soil,
+    soil_from_table,
+    with_overrides,
+)
 from .units import read_quantities, read_toml, unknown_fields
 from .wheel_force import FORCE_LAWS
 
@@ -101,8 +110,27 @@ def _choice(where: str, value, allowed) -> str:
     return value
 
 
+def numeric_fields(scenario: Scenario) -> dict[str, tuple[str, float | None]]:
+    """Every number of `scenario` in SI, by its quantity's name (the engines' parameter names,
+    :data:`softfall.rules.RULES`): ``{name: (field as a scenario file names it, value)}``;
+    None where an optional soil field is not given."""
+    rover, soil = scenario.rover, scenario.soil
+    fields = {name: (f"rover.{name}", getattr(rover, name)) for name in _ROVER}
+    fields.update({name: (f"wheel.{name}", getattr(scenario.wheel, name)) for name in _WHEEL})
+    fields["drop_height"] = ("drop.height", scenario.drop_height)
+    fields["gravity"] = ("environment.gravity", scenario.gravity)
+    fields.update({name: (f"soil.{name}", getattr(soil, name)) for name in SOIL_QUANTITIES})
+    fields["slip"] = ("model.slip", scenario.options.slip)
+    fields.update({name: (f"run.{name}", getattr(scenario.run, name))
+                   for name in ("t_end", "rtol", "max_falls")})
+    return fields
+
+
 def check_scenario(scenario: Scenario) -> None:
     """Raise SoftfallInputError on any field a simulation cannot run with."""
+    for name, (field_name, value) in numeric_fields(scenario).items():
+        if value is not None:
+            RULES[name].check(field_name, value)
     options, soil, wheel = scenario.options, scenario.soil, scenario.wheel
     _choice("model.force_law", options.force_law, FORCE_LAWS)
     _choice("model.memory", options.memory, MEMORIES)
@@ -131,25 +159,21 @@ def check_scenario(scenario: Scenario) -> None:
             f"density law (moduli = 'density-law' with a density), and soil {soil.name!r} gives "
             "its own: fall 1 would jump from them to the law's. Use soil_change = 'reece' instead"
         )
-    if scenario.run.max_falls < 1:
-        raise SoftfallInputError(f"run.max_falls = {scenario.run.max_falls}: must be >= 1")
-    if not 1e-14 <= scenario.run.rtol <= 1e-3:
-        raise SoftfallInputError(f"run.rtol = {scenario.run.rtol!r}: must be in [1e-14, 1e-3]")
 
 
 # --- reading TOML ----------------------------------------------------------------------------
 
 _ROVER = {
-    "sprung_mass": ("mass", "positive"),
-    "unsprung_mass": ("mass", "positive"),
-    "suspension_stiffness": ("stiffness", "positive"),
-    "suspension_damping": ("damping", "nonnegative"),
+    "sprung_mass": ("mass", "sprung_mass"),
+    "unsprung_mass": ("mass", "unsprung_mass"),
+    "suspension_stiffness": ("stiffness", "suspension_stiffness"),
+    "suspension_damping": ("damping", "suspension_damping"),
 }
-_WHEEL = {"radius": ("length", "positive"), "width": ("length", "positive")}
-_DROP = {"height": ("length", "nonnegative")}
-_ENVIRONMENT = {"gravity": ("acceleration", "positive")}
-_MODEL = {"slip": ("dimensionless", "nonnegative")}
-_RUN = {"t_end": ("time", "positive"), "rtol": ("dimensionless", "positive")}
+_WHEEL = {"radius": ("length", "radius"), "width": ("length", "width")}
+_DROP = {"height": ("length", "drop_height")}
+_ENVIRONMENT = {"gravity": ("acceleration", "gravity")}
+_MODEL = {"slip": ("dimensionless", "slip")}
+_RUN = {"t_end": ("time", "t_end"), "rtol": ("dimensionless", "rtol")}
 _SECTIONS = ("name", "description", "rover", "wheel", "soil", "drop", "environment", "model",
              "run")
 
@@ -243,10 +267,11 @@ def scenario_from_dict(data: dict, base_dir=".", name="scenario") -> Scenario:
     run_values, run_table = _section(data, "run", _RUN, extra=("max_falls",))
     max_falls = run_table.get("max_falls", Run.max_falls)
     if isinstance(max_falls, bool) or not isinstance(max_falls, int):
-        raise SoftfallInputError(f"run.max_falls = {max_falls!r}: must be a whole number >= 1")
+        raise SoftfallInputError(f"run.max_falls = {max_falls!r}: must be "
+                                 f"{RULES['max_falls'].describe()}")
     run = Run(
         t_end=run_values.get("t_end", Run.t_end),
-        max_falls=max_falls,
+        max_falls=int(RULES["max_falls"].check("run.max_falls", max_falls)),
         rtol=run_values.get("rtol", Run.rtol),
     )
     return Scenario(

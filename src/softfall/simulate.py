@@ -28,6 +28,7 @@ from .errors import (
     UnloadingLineWarning,
 )
 from .results import STAGES, SimulationResult, build_result
+from .rules import check_run_length
 from .scenario import Scenario
 from .soil_change import DENSITY_LAW_RANGE, soil_of_fall
 from .wheel_force import (
@@ -93,7 +94,9 @@ class _ReferenceRun:
         energy = (self.m_s + self.m_us) * speed**2
         self.rtol = scenario.run.rtol
         self.atol = self.rtol * np.array([length, length, speed, speed, energy, energy]) * 1e-2
-        self.max_step = STEP_FRACTION * self._shortest_period()
+        period = self._shortest_period()
+        check_run_length("run", self.t_end, period)
+        self.max_step = STEP_FRACTION * period
         self.y0 = np.array([0.0, 0.0, v0, v0, 0.0, 0.0])
 
     # --- physics ---------------------------------------------------------------------------

@@ -14,22 +14,14 @@ from .errors import SoftfallInputError
 from .soil_change import density_law_moduli
 from .units import read_quantities, read_toml, unknown_fields
 
-#: Quantities a soil set may carry: name -> (kind of unit, rule).
-SOIL_QUANTITIES = {
-    "n": ("dimensionless", "positive"),
-    "k_c": ("k_c", "any"),
-    "k_phi": ("k_phi", "any"),
-    "cohesion": ("pressure", "nonnegative"),
-    "friction_angle": ("angle", "nonnegative"),
-    "density": ("density", "positive"),
-    "moisture": ("dimensionless", "nonnegative"),
-    "diameter_exponent": ("dimensionless", "any"),
-    "multipass_k1": ("dimensionless", "positive"),
-    "multipass_k2": ("dimensionless", "nonnegative"),
-    "multipass_k3": ("dimensionless", "nonnegative"),
-    "wong_k0": ("k_0", "nonnegative"),
-    "wong_kuA": ("k_uA", "nonnegative"),
-}
+#: Quantities a soil set may carry: name -> (kind of unit, rule in softfall.rules.RULES).
+SOIL_QUANTITIES = {name: (kind, name) for name, kind in {
+    "n": "dimensionless", "k_c": "k_c", "k_phi": "k_phi", "cohesion": "pressure",
+    "friction_angle": "angle", "density": "density", "moisture": "dimensionless",
+    "diameter_exponent": "dimensionless", "multipass_k1": "dimensionless",
+    "multipass_k2": "dimensionless", "multipass_k3": "dimensionless", "wong_k0": "k_0",
+    "wong_kuA": "k_uA",
+}.items()}
 SOIL_TEXT_FIELDS = {"description", "notes", "source", "moduli"}
 
 
@@ -117,6 +109,9 @@ def load_soil_file(path) -> dict[str, Soil]:
     path = Path(path)
     data = read_toml(path, "soil file")
     source = data.pop("source", str(path))
+    if not isinstance(source, str):
+        raise SoftfallInputError(f"soil file {str(path)!r}: source = {source!r}: must be a "
+                                 "string (where the sets come from)")
     sets = {name: soil_from_table(name, table, source, f"{path.name}: [{name}]")
             for name, table in data.items()}
     if not sets:

@@ -8,22 +8,55 @@ fast engine's parameters in SI (see :mod:`softfall.batch`). See ``examples/sweep
 """
 
 import itertools
+import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from .batch import CHOICES, NUMERIC
+from . import fast
+from .batch import CHOICES, NUMERIC, batch_dataset, case_matrix, run_rows
 from .errors import SoftfallInputError
-from .results import write_atomically
+from .outputs import prepare_outputs, write_set
+from .rules import FINITE, NONNEGATIVE, RULES, Rule, check_table_size
 from .scenario import load_scenario
 from .units import read_toml
 
-DISTRIBUTIONS = {"uniform": ("low", "high"), "normal": ("mean", "sd"),
-                 "lognormal": ("mean", "sigma")}
+#: Each distribution's parameters and their rules (``low`` <= ``high`` is checked besides).
+DISTRIBUTIONS = {"uniform": {"low": FINITE, "high": FINITE},
+                 "normal": {"mean": FINITE, "sd": NONNEGATIVE},
+                 "lognormal": {"mean": FINITE, "sigma": NONNEGATIVE}}
+#: Most cases a sweep may hold.
+MAX_CASES = 100_000_000
+WHOLE = Rule(1, MAX_CASES, whole=True)
+
+
+def _number(where, value, rule):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise SoftfallInputError(f"{where} = {value!r}: must be a number")
+    return rule.check(where, value)
+
+
+def _grid_values(name, where, spec):
+    if "values" in spec:
+        values = spec["values"]
+        if not isinstance(values, list) or not values:
+            raise SoftfallInputError(f"{where}.values = {values!r}: must be a non-empty list")
+        if name in CHOICES:
+            return values
+        return [_number(f"{where}.values[{i}]", v, RULES[name]) for i, v in enumerate(values)]
+    for key in ("start", "stop", "num"):
+        if key not in spec:
+            raise SoftfallInputError(f"{where}: start, stop and num are needed ({key} missing)")
+    start = _number(f"{where}.start", spec["start"], RULES[name])
+    stop = _number(f"{where}.stop", spec["stop"], RULES[name])
+    num = _number(f"{where}.num", spec["num"], WHOLE)
+    return list(np.linspace(start, stop, int(num)))
 
 
 def _axis(name, spec):
+    """("grid", values) or ("random", (distribution, parameters)) of axis `name`."""
     where = f"axes.{name}"
     if name not in NUMERIC and name not in CHOICES:
         raise SoftfallInputError(f"{where}: unknown axis; allowed: "
@@ -31,61 +64,85 @@ def _axis(name, spec):
     if not isinstance(spec, dict):
         raise SoftfallInputError(f"{where} = {spec!r}: must be a table (values, start/stop/num "
                                  "or distribution)")
-    if "values" in spec:
-        values = spec["values"]
-        if not isinstance(values, list) or not values:
-            raise SoftfallInputError(f"{where}.values = {values!r}: must be a non-empty list")
-        return "grid", values
-    if "start" in spec:
-        try:
-            start, stop, num = float(spec["start"]), float(spec["stop"]), int(spec["num"])
-        except (KeyError, TypeError, ValueError):
-            raise SoftfallInputError(f"{where}: start, stop and num (numbers) are needed") from None
-        if num < 1:
-            raise SoftfallInputError(f"{where}.num = {num}: must be >= 1")
-        return "grid", list(np.linspace(start, stop, num))
+    if "values" in spec or "start" in spec:
+        return "grid", _grid_values(name, where, spec)
     kind = spec.get("distribution")
-    if kind not in DISTRIBUTIONS:
+    if kind not in DISTRIBUTIONS or name in CHOICES:
         raise SoftfallInputError(f"{where}.distribution = {kind!r}: must be one of "
                                  f"{', '.join(DISTRIBUTIONS)} (or give values, start/stop/num)")
-    try:
-        parameters = tuple(float(spec[key]) for key in DISTRIBUTIONS[kind])
-    except (KeyError, TypeError, ValueError):
-        raise SoftfallInputError(f"{where}: {kind} needs {' and '.join(DISTRIBUTIONS[kind])}"
-                                 ) from None
-    return "random", (kind, parameters)
+    parameters = []
+    for key, rule in DISTRIBUTIONS[kind].items():
+        if key not in spec:
+            raise SoftfallInputError(f"{where}: {kind} needs {' and '.join(DISTRIBUTIONS[kind])}")
+        parameters.append(_number(f"{where}.{key}", spec[key], rule))
+    if kind == "uniform" and parameters[0] > parameters[1]:
+        raise SoftfallInputError(f"{where}: low = {parameters[0]:g} is above high = "
+                                 f"{parameters[1]:g}")
+    return "random", (kind, tuple(parameters))
+
+
+def _table(spec, key, default):
+    value = spec.get(key, default)
+    if not isinstance(value, dict):
+        raise SoftfallInputError(f"sweep spec: {key} = {value!r}: must be a table ([{key}])")
+    return value
 
 
 def load_sweep(path):
-    """Read a sweep spec: returns (base scenario, cases DataFrame, plot axes (x, y) or None)."""
+    """Read and check a sweep spec: returns (base scenario, cases DataFrame, plot axes (x, y) or
+    None). Every value is checked by the rules of :mod:`softfall.rules` before a case is made."""
     path = Path(path)
     spec = read_toml(path, "sweep spec")
-    if "scenario" not in spec:
-        raise SoftfallInputError("sweep spec: missing 'scenario' (path of the base scenario)")
-    base = load_scenario(path.parent / spec["scenario"])
-    axes = spec.get("axes", {})
+    known = {"scenario", "axes", "samples", "seed", "plot"}
+    for key in spec:
+        if key not in known:
+            raise SoftfallInputError(f"sweep spec: unknown field {key!r}; allowed: "
+                                     f"{', '.join(sorted(known))}")
+    scenario = spec.get("scenario")
+    if not isinstance(scenario, str):
+        raise SoftfallInputError(f"sweep spec: scenario = {scenario!r}: must be the path of the "
+                                 "base scenario (a string)")
+    base = load_scenario(path.parent / scenario)
+    axes = _table(spec, "axes", {})
     if not axes:
         raise SoftfallInputError("sweep spec: [axes] is empty; give at least one axis")
     parsed = {name: _axis(name, axis) for name, axis in axes.items()}
     grid = {name: values for name, (kind, values) in parsed.items() if kind == "grid"}
     random = {name: values for name, (kind, values) in parsed.items() if kind == "random"}
-    samples = int(spec.get("samples", 1 if not random else 100))
-    rng = np.random.default_rng(int(spec.get("seed", 0)))
+    samples = int(_number("sweep spec: samples", spec.get("samples", 100 if random else 1),
+                          WHOLE))
+    seed = int(_number("sweep spec: seed", spec.get("seed", 0), RULES["seed"]))
+    count = math.prod(len(values) for values in grid.values()) * samples
+    if count > MAX_CASES:
+        raise SoftfallInputError(f"sweep spec: {count:.3g} cases; at most {MAX_CASES:.3g}")
+    falls = int(max([base.run.max_falls] + grid.get("max_falls", [])))
+    check_table_size("sweep spec", count, falls, len(fast.FALL_FIELDS))
+    rng = np.random.default_rng(seed)
     points = list(itertools.product(*grid.values())) or [()]
     frame = pd.DataFrame([dict(zip(grid, point, strict=True)) for point in points
                           for _ in range(samples)])
     for name, (kind, (a, b)) in random.items():
         draw = {"uniform": rng.uniform, "normal": rng.normal, "lognormal": rng.lognormal}[kind]
         frame[name] = draw(a, b, size=len(points) * samples)
-    plot = spec.get("plot")
-    if plot is not None:
-        x, y = plot.get("x"), plot.get("y")
-        for axis in (x, y):
-            if axis not in grid:
-                raise SoftfallInputError(f"plot axis {axis!r}: must be a grid axis "
-                                         f"({', '.join(grid) or 'none given'})")
-        plot = (x, y)
-    return base, frame, plot
+    return base, frame, _plot_axes(_table(spec, "plot", {"x": None}) if "plot" in spec else None,
+                                   grid)
+
+
+def _plot_axes(plot, grid):
+    if plot is None:
+        return None
+    for key in plot:
+        if key not in ("x", "y"):
+            raise SoftfallInputError(f"plot: unknown field {key!r}; allowed: x, y")
+    axes = plot.get("x"), plot.get("y")
+    numeric = [name for name in grid if name not in CHOICES]
+    for key, axis in zip("xy", axes, strict=True):
+        if axis not in numeric:
+            raise SoftfallInputError(f"plot.{key} = {axis!r}: must be a numeric grid axis "
+                                     f"({', '.join(numeric) or 'none given'})")
+    if axes[0] == axes[1]:
+        raise SoftfallInputError(f"plot: x and y are both {axes[0]!r}; give two grid axes")
+    return axes
 
 
 def heatmap(dataset, x, y):
@@ -107,29 +164,37 @@ def heatmap(dataset, x, y):
     return figure
 
 
-def run_sweep(path, out_dir, force=False, progress=None, before_run=None):
-    """Run a sweep spec; writes ``sweep.nc`` (NetCDF) and ``heatmap.png``. Returns the dataset
-    and the paths. `before_run`, if given, is called once the inputs are checked."""
-    from .batch import simulate_many
+@dataclass(frozen=True)
+class SweepPlan:
+    """A checked sweep, ready to run: its cases, their engine rows and where they go."""
 
-    out_dir = Path(out_dir)
-    targets = [out_dir / "sweep.nc", out_dir / "heatmap.png"]
-    for target in targets:
-        if target.exists() and not force:
-            raise SoftfallInputError(f"output {str(target)!r} exists; refusing to overwrite "
-                                     "(use --force)")
+    base: object
+    cases: pd.DataFrame
+    rows: np.ndarray
+    plot: tuple | None
+    targets: list
+
+
+def plan_sweep(path, out_dir, force=False) -> SweepPlan:
+    """Check everything a sweep needs before any work: its spec, every case, the outputs."""
     base, cases, plot = load_sweep(path)
-    if before_run:
-        before_run()
-    dataset = simulate_many(base, cases, progress=progress)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    for column in cases.columns:  # NetCDF wants plain types for coordinates
-        if cases[column].dtype == object:
+    rows = case_matrix(base, cases, where="sweep case")
+    names = ["sweep.nc"] + (["heatmap.png"] if plot is not None else [])
+    return SweepPlan(base, cases, rows, plot, prepare_outputs(out_dir, names, force))
+
+
+def run_sweep(plan: SweepPlan, progress=None):
+    """Run a planned sweep; writes ``sweep.nc`` (NetCDF) and, with a plot, ``heatmap.png``, as
+    one set (:func:`softfall.outputs.write_set`). Returns the dataset. `progress`, if given, is
+    called with the number of cases done."""
+    dataset = batch_dataset(plan.cases, *run_rows(plan.rows, progress=progress))
+    for column in plan.cases.columns:  # NetCDF wants plain types for coordinates
+        if plan.cases[column].dtype == object:
             dataset[f"input_{column}"] = dataset[f"input_{column}"].astype(str)
-    write_atomically(targets[0], lambda p: dataset.to_netcdf(p, engine="scipy"))
-    written = [targets[0]]
-    if plot is not None:
-        figure = heatmap(dataset, *plot)
-        write_atomically(targets[1], lambda p: figure.savefig(p, dpi=120, format="png"))
-        written.append(targets[1])
-    return dataset, written
+    writers = {plan.targets[0]: lambda p: dataset.to_netcdf(p, engine="scipy")}
+    if plan.plot is not None:
+        figure = heatmap(dataset, *plan.plot)
+        writers[plan.targets[1]] = lambda p: figure.savefig(p, dpi=120, format="png")
+    plan.targets[0].parent.mkdir(parents=True, exist_ok=True)
+    write_set(writers)
+    return dataset

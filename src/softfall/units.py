@@ -11,17 +11,34 @@ from pathlib import Path
 from .errors import SoftfallInputError
 
 
-def read_toml(path, what: str) -> dict:
-    """The tables of TOML file `path`, or a clear error naming `what` it was to be."""
+def read_text(path, what: str) -> str:
+    """The text of file `path` (UTF-8), or a clear error naming `what` it was to be."""
     path = Path(path)
     try:
-        return tomllib.loads(path.read_text())
+        data = path.read_bytes()
     except FileNotFoundError:
         raise SoftfallInputError(f"{what} {str(path)!r}: no such file") from None
     except IsADirectoryError:
         raise SoftfallInputError(f"{what} {str(path)!r}: is a folder, not a file") from None
+    except OSError as error:
+        raise SoftfallInputError(f"{what} {str(path)!r}: cannot be read ({error.strerror})"
+                                 ) from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise SoftfallInputError(
+            f"{what} {str(path)!r}: not UTF-8 text (byte 0x{data[error.start]:02x} at offset "
+            f"{error.start}); save it as UTF-8") from None
+
+
+def read_toml(path, what: str) -> dict:
+    """The tables of TOML file `path`, or a clear error naming `what` it was to be."""
+    text = read_text(path, what)
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise SoftfallInputError(f"{what} {str(path)!r}: not valid TOML ({error})") from None
+
 
 #: For each kind of quantity, the accepted units and their factor to SI.
 UNITS: dict[str, dict[str, float]] = {
@@ -72,10 +89,11 @@ def read_quantities(table: dict, schema: dict[str, tuple[str, str]], where: str)
     """Read the ``"name [unit]"`` fields of a TOML table into SI floats.
 
     `schema` maps each allowed name to ``(kind, rule)``, `kind` a key of :data:`UNITS` and
-    `rule` one of ``"positive"``, ``"nonnegative"``, ``"any"``. Keys of `table` that are not
-    quantities (no bracket and not in `schema`) are left to the caller. Returns ``{name: value}``.
+    `rule` the name of the quantity's rule in :data:`softfall.rules.RULES`, checked on the SI
+    value. Keys of `table` that are not quantities (no bracket and not in `schema`) are left to
+    the caller. Returns ``{name: value}``.
     """
-    from .errors import require_finite
+    from .rules import FINITE, RULES
 
     values = {}
     for key, raw in table.items():
@@ -84,12 +102,11 @@ def read_quantities(table: dict, schema: dict[str, tuple[str, str]], where: str)
             continue
         kind, rule = schema[name]
         field = f"{where}.{key}" if where else key
-        value = require_finite(
-            field, raw, positive=rule == "positive", nonnegative=rule == "nonnegative"
-        )
+        value = to_si(field, FINITE.check(field, raw), unit, kind)
+        RULES[rule].check_si(field, raw, value)
         if name in values:
             raise SoftfallInputError(f"{where}: field {name!r} is given twice")
-        values[name] = to_si(field, value, unit, kind)
+        values[name] = value
     return values
 
 

@@ -1,0 +1,134 @@
+"""Where outputs go: checked before any work starts, written atomically, never half a set.
+
+Every command that writes files first calls :func:`prepare_outputs` with the folder and the
+names it will write: the folder must be a folder (or creatable), writable and not full, and
+names that exist are refused unless ``force`` is given; a folder holding part of a set says so.
+Each file is then written by :func:`write_atomically` to a hidden temporary name tagged with the
+writer's process id and renamed into place once complete; temporary files that a killed run
+left behind are recognised by that tag and removed by the next run into the folder.
+"""
+
+import errno
+import os
+import shutil
+import uuid
+from pathlib import Path
+
+from .errors import SoftfallInputError
+
+#: The tag of a temporary file: ``.<final name>.<pid>.<random>.partial``.
+PARTIAL_SUFFIX = ".partial"
+#: Free space asked of an output folder's file system before any work starts [bytes].
+MIN_FREE_BYTES = 16 * 2**20
+
+
+def _existing_ancestor(path: Path) -> Path:
+    """The nearest of `path` and its parents that exists, refusing one that is not a folder."""
+    for candidate in (path, *path.parents):
+        if candidate.exists():
+            if not candidate.is_dir():
+                raise SoftfallInputError(
+                    f"output folder {str(path)!r}: {str(candidate)!r} is a file, not a folder")
+            return candidate
+    return Path(".")
+
+
+def _probe_writable(folder: Path, shown: Path) -> None:
+    """Create and remove a file in `folder`, so that a read-only or full disk is found now."""
+    probe = folder / f".softfall-probe.{os.getpid()}.{uuid.uuid4().hex}{PARTIAL_SUFFIX}"
+    try:
+        probe.touch(exist_ok=False)
+        probe.unlink()
+    except OSError as error:
+        raise SoftfallInputError(
+            f"output folder {str(shown)!r}: cannot write there ({error.strerror})") from None
+    if shutil.disk_usage(folder).free < MIN_FREE_BYTES:
+        raise SoftfallInputError(
+            f"output folder {str(shown)!r}: less than {MIN_FREE_BYTES // 2**20} MiB free")
+
+
+def _process_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def remove_stale_partials(folder: Path) -> list[Path]:
+    """Remove the temporary files of runs that were killed while writing into `folder`."""
+    removed = []
+    if not folder.is_dir():
+        return removed
+    for entry in folder.glob(f".*{PARTIAL_SUFFIX}"):
+        parts = entry.name.split(".")
+        pid = parts[-3] if len(parts) >= 4 else ""
+        if pid.isdigit() and not _process_alive(int(pid)):
+            entry.unlink(missing_ok=True)
+            removed.append(entry)
+    return removed
+
+
+def prepare_outputs(out_dir, names, force: bool = False) -> list[Path]:
+    """Check that the files `names` can be written into `out_dir`, before any work is done.
+
+    Refuses (one line, :class:`SoftfallInputError`) a folder that is a file or lies under one,
+    that cannot be written or is full, and any of `names` that exists unless `force`; when only
+    part of the set exists, the message says the set is incomplete. Removes the temporary files
+    of killed runs. Creates nothing. Returns the target paths.
+    """
+    out_dir = Path(out_dir)
+    folder = _existing_ancestor(out_dir)
+    targets = [out_dir / name for name in names]
+    for target in targets:
+        if target.is_dir():
+            raise SoftfallInputError(f"output {str(target)!r} is a folder; it must be a file name")
+    remove_stale_partials(folder)
+    existing = [target for target in targets if target.exists()]
+    if existing and not force:
+        missing = [target.name for target in targets if not target.exists()]
+        incomplete = (f"; the set is incomplete ({', '.join(missing)} missing: an earlier run "
+                      "was interrupted?)" if missing else "")
+        raise SoftfallInputError(f"output {str(existing[0])!r} exists{incomplete}; refusing to "
+                                 "overwrite (use --force)")
+    _probe_writable(folder, out_dir)
+    return targets
+
+
+def _temporary_name(target: Path) -> Path:
+    return target.with_name(
+        f".{target.name}.{os.getpid()}.{uuid.uuid4().hex[:12]}{PARTIAL_SUFFIX}")
+
+
+def write_set(writers: dict) -> None:
+    """Write a set of files: ``{target path: write}``, each ``write(temporary_path)``.
+
+    Every file is first written whole under a hidden temporary name beside its target, tagged
+    with this process's id (a killed run's leftovers are recognisable), and flushed to disk; only
+    when all are written are they renamed into place, so an interrupted run leaves none of the
+    set under its final name. `write` creates its file itself, so the file gets the mode
+    ``open()`` gives (the umask applies).
+    """
+    temporaries = {Path(target): _temporary_name(Path(target)) for target in writers}
+    try:
+        for target, write in writers.items():
+            temporary = temporaries[Path(target)]
+            write(temporary)
+            with open(temporary, "rb") as handle:
+                os.fsync(handle.fileno())
+        for target, temporary in temporaries.items():
+            os.replace(temporary, target)
+    except OSError as error:
+        if error.errno == errno.ENOSPC:
+            raise SoftfallInputError("output: no space left on the disk") from None
+        raise
+    finally:
+        for temporary in temporaries.values():
+            temporary.unlink(missing_ok=True)
+
+
+def write_atomically(target: Path, write) -> None:
+    """Write one file as :func:`write_set` does: ``write(temporary_path)``, then rename."""
+    write_set({target: write})

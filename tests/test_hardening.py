@@ -1,0 +1,262 @@
+"""Hardening: the compiled kernel never writes outside its arrays, a run always ends, Ctrl-C
+stops a long sweep cleanly, output sets are whole or visibly incomplete, and random mutations
+of the examples never give a traceback."""
+
+import dataclasses
+import os
+import signal
+import stat
+import subprocess
+import sys
+import textwrap
+import time
+import warnings
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import softfall
+from softfall import fast
+from softfall.batch import NUMERIC
+from softfall.cli import main
+from softfall.errors import SoftfallInputError
+from softfall.outputs import write_set
+
+from helpers import EXAMPLES
+
+PAPER = (EXAMPLES / "paper.toml").read_text()
+EXTREMES = 6  # values tried in each column: 0, -1, nan, inf, 1e300, 1e-300
+
+
+def _python(code: str, timeout: float) -> subprocess.CompletedProcess:
+    """Run `code` in a fresh interpreter: a crash of the compiled kernel is a signal there."""
+    return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def test_extreme_rows_in_every_column_give_clean_errors_never_a_signal_or_a_hang():
+    code = f"""
+        import warnings
+        import softfall
+        from softfall.batch import NUMERIC, simulate_many
+        from softfall.errors import SoftfallInputError
+        warnings.simplefilter("ignore")
+        base = softfall.load_scenario({str(EXAMPLES / "paper.toml")!r})
+        refused = ran = 0
+        for column in NUMERIC:
+            for value in (0.0, -1.0, float("nan"), float("inf"), 1e300, 1e-300):
+                try:
+                    simulate_many(base, {{column: [value]}})
+                    ran += 1
+                except SoftfallInputError as error:
+                    assert len(str(error).splitlines()) == 1
+                    refused += 1
+        print(refused, ran)
+    """
+    done = _python(code, 300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    refused, ran = map(int, done.stdout.split())
+    assert refused + ran == len(NUMERIC) * EXTREMES
+    assert refused >= 3 * len(NUMERIC)  # nan, inf and 1e300 at least are refused everywhere
+
+
+def test_the_kernel_never_writes_past_the_arrays_it_is_given():
+    """Rows that skip the checks (max_falls 0.5, 0, NaN, 1e12) and tables too small."""
+    code = """
+        import numpy as np
+        import softfall
+        from softfall import fast
+        base = softfall.load_scenario({paper!r})
+        row = fast.parameters_of(base)
+        nodes, weights = np.zeros((1, 24)), np.zeros((1, 24))
+        codes = []
+        for max_falls, rows in ((0.5, 0), (0.0, 0), (np.nan, 1), (1e12, 2), (8, 2), (8, 0)):
+            given = row.copy()
+            given[fast.P["max_falls"]] = max_falls
+            size = rows * len(fast.FALL_FIELDS)
+            memory = np.full(size + 4 * len(fast.FALL_FIELDS), 7.0)  # the table, then a guard
+            table = memory[:size].reshape(1, rows, len(fast.FALL_FIELDS))
+            summary = np.zeros((1, 6))
+            fast.simulate_rows(given[None], nodes, weights, table, summary)
+            assert np.all(memory[size:] == 7.0), "wrote past the table"
+            codes.append(int(summary[0, 2]))
+        print(*codes)
+    """.replace("{paper!r}", repr(str(EXAMPLES / "paper.toml")))
+    done = _python(code, 120)
+    assert done.returncode == 0, done.stderr[-3000:]
+    codes = list(map(int, done.stdout.split()))
+    bad_arrays = fast.ERRORS.index("bad_arrays")
+    assert codes[:3] == [bad_arrays] * 3 and codes[5] == bad_arrays
+    assert codes[3] == codes[4] == 0  # a table of 2 rows: the run stops at 2 falls
+
+
+def test_a_run_that_ends_by_max_falls_does_not_depend_on_t_end():
+    """Flight pieces once ran to t_end when the wheel's speed provably kept its sign: at
+    t_end = 1e200 the touch's root was lost ('sinkage reaches the radius'), at 1e300 the run
+    never ended. The kernel is given such rows directly (the run-length rule refuses them
+    before they reach it): the falls must be those of t_end = 3 s."""
+    paper = softfall.load_scenario(EXAMPLES / "paper.toml")
+    row = fast.parameters_of(paper)
+    row[fast.P["max_falls"]] = 5
+    rows = np.tile(row, (4, 1))
+    rows[:, fast.P["t_end"]] = (3.0, 1e100, 1e200, 1e300)
+    falls, summary = np.full((4, 5, len(fast.FALL_FIELDS)), np.nan), np.zeros((4, 6))
+    fast.simulate_rows(rows, np.zeros((4, 24)), np.zeros((4, 24)), falls, summary)
+    assert list(summary[:, 1]) == [fast.TERMINATIONS.index("max_falls")] * 4
+    assert list(summary[:, 2]) == [0] * 4
+    deepest = fast.FALL_FIELDS.index("sinkage_max")
+    # the same falls to well within the engine's tolerance (rtol 1e-10)
+    assert np.allclose(falls[1:, :, deepest], falls[0, :, deepest], rtol=1e-9, atol=0)
+
+
+def test_a_run_too_long_for_its_periods_is_refused_by_both_engines():
+    paper = softfall.load_scenario(EXAMPLES / "paper.toml")
+    stiff = dataclasses.replace(paper, rover=dataclasses.replace(paper.rover,
+                                                                 unsprung_mass=1e-9))
+    for engine in ("fast", "reference"):
+        with pytest.raises(SoftfallInputError, match="shortest natural period"):
+            softfall.simulate(stiff, engine=engine)
+
+
+def test_ctrl_c_stops_a_long_sweep_within_seconds_and_leaves_nothing(tmp_path):
+    """SIGINT a sweep that would run for tens of seconds: it exits 130 with one line, quickly,
+    with no output and no temporary file. (The time is printed, not asserted tightly: the
+    machine is shared; the bound says it did not finish the remaining work.)"""
+    (tmp_path / "paper.toml").write_text(PAPER)
+    (tmp_path / "spec.toml").write_text(
+        'scenario = "paper.toml"\n[axes]\n'
+        "drop_height = { start = 0.02, stop = 0.5, num = 1000 }\n"
+        "suspension_damping = { start = 0.0, stop = 400.0, num = 500 }\n")
+    out = tmp_path / "out"
+    process = subprocess.Popen([sys.executable, "-m", "softfall", "sweep",
+                                str(tmp_path / "spec.toml"), "--out", str(out)],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(6.0)
+    assert process.poll() is None, "the sweep ended before it could be interrupted"
+    sent = time.monotonic()
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=60)
+    stopped = time.monotonic() - sent
+    print(f"stopped {stopped:.2f} s after SIGINT")
+    assert process.returncode == 130, stderr
+    assert stderr.splitlines() == ["interrupted: stopped; no output was written"], stderr
+    assert stopped < 10.0
+    assert not out.exists() or not any(out.iterdir())
+    assert not list(tmp_path.rglob("*.partial"))
+
+
+def test_an_interrupted_set_leaves_no_file_under_its_final_name(tmp_path):
+    def second(path):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        write_set({tmp_path / "a.csv": lambda p: p.write_text("a"), tmp_path / "b.nc": second})
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_temporary_files_of_a_killed_run_are_cleaned_by_the_next_run(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    dead = out / ".falls.csv.99999999.0123456789ab.partial"  # no process has that id
+    alive = out / f".falls.csv.{os.getpid()}.0123456789ab.partial"  # a run still writing
+    dead.write_text("left by a killed run")
+    alive.write_text("being written")
+    result = CliRunner().invoke(main, ["run", str(EXAMPLES / "paper.toml"), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert not dead.exists() and alive.exists()
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        [alive.name, "energy.csv", "falls.csv", "result.nc", "timeseries.csv"])
+
+
+def test_outputs_get_the_mode_open_gives_them(tmp_path):
+    old = os.umask(0o022)
+    try:
+        result = CliRunner().invoke(main, ["run", str(EXAMPLES / "paper.toml"), "--out",
+                                           str(tmp_path / "out")])
+    finally:
+        os.umask(old)
+    assert result.exit_code == 0, result.output
+    for path in (tmp_path / "out").iterdir():
+        assert stat.S_IMODE(path.stat().st_mode) == 0o644, path
+
+
+# --- random mutations of the examples ---------------------------------------------------------
+
+VALUES = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-10**15, 10**15),
+                   st.sampled_from(['"x"', "true", "[]", "{}", '"reset"', '"bekker-arc"', "nan",
+                                    "-inf", "1e308", "0", "-0.0", "[1, 2]"]))
+
+
+@st.composite
+def mutated(draw, text):
+    """`text` with one line's value replaced, a line dropped or doubled, or bytes inserted."""
+    lines = text.splitlines()
+    index = draw(st.integers(0, len(lines) - 1))
+    kind = draw(st.sampled_from(["value", "drop", "double", "bytes"]))
+    if kind == "value" and "=" in lines[index]:
+        key = lines[index].split("=", 1)[0]
+        lines[index] = f"{key}= {str(draw(VALUES))}"
+    elif kind == "drop":
+        del lines[index]
+    elif kind == "double":
+        lines.insert(index, lines[index])
+    else:
+        data = "\n".join(lines).encode()
+        at = draw(st.integers(0, len(data)))
+        return data[:at] + draw(st.binary(min_size=1, max_size=4)) + data[at:]
+    return "\n".join(lines).encode()
+
+
+def _outcome_is_clean(result):
+    assert result.exit_code in (0, 2), (result.exit_code, result.output, result.exception)
+    assert result.exception is None or isinstance(result.exception, SystemExit), result.exception
+    assert "Traceback" not in result.output
+    if result.exit_code == 2:
+        assert len(result.stderr.strip().splitlines()) == 1, result.stderr
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                 HealthCheck.function_scoped_fixture])
+@given(data=mutated(PAPER))
+def test_mutated_scenarios_never_give_a_traceback(tmp_path, data):
+    path = tmp_path / "s.toml"
+    path.write_bytes(data)
+    started = time.monotonic()
+    _outcome_is_clean(CliRunner().invoke(main, ["run", str(path)]))
+    assert time.monotonic() - started < 60  # bounded: the run-length rule keeps runs short
+
+
+SPEC = ('scenario = "paper.toml"\nsamples = 2\nseed = 3\n[axes]\n'
+        "drop_height = { start = 0.05, stop = 0.3, num = 3 }\n"
+        "suspension_damping = { values = [50.0, 150.0] }\n"
+        'n = { distribution = "uniform", low = 0.8, high = 1.2 }\n'
+        '[plot]\nx = "drop_height"\ny = "suspension_damping"\n')
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                 HealthCheck.function_scoped_fixture])
+@given(data=mutated(SPEC))
+def test_mutated_sweep_specs_never_give_a_traceback(tmp_path, data):
+    (tmp_path / "paper.toml").write_text(PAPER)
+    (tmp_path / "spec.toml").write_bytes(data)
+    out = tmp_path / f"out-{time.monotonic_ns()}"
+    _outcome_is_clean(CliRunner().invoke(main, ["sweep", str(tmp_path / "spec.toml"), "--out",
+                                                str(out)]))
+
+
+CSV = "\n".join((EXAMPLES / "bevameter.csv").read_text().splitlines()[:60])
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                 HealthCheck.function_scoped_fixture])
+@given(data=mutated(CSV), cell=st.integers(0, 400), value=VALUES)
+def test_mutated_plate_tests_never_give_a_traceback(tmp_path, data, cell, value):
+    cells = data.decode(errors="replace").split(",")
+    cells[cell % len(cells)] = str(value)
+    (tmp_path / "data.csv").write_text(",".join(cells))
+    out = tmp_path / f"fit-{time.monotonic_ns()}"
+    _outcome_is_clean(CliRunner().invoke(main, ["fit", str(tmp_path / "data.csv"), "--out",
+                                                str(out)]))
