@@ -120,30 +120,34 @@ def test_a_run_too_long_for_its_periods_is_refused_by_both_engines():
             softfall.simulate(stiff, engine=engine)
 
 
-def test_ctrl_c_stops_a_long_sweep_within_seconds_and_leaves_nothing(tmp_path):
-    """SIGINT a sweep that would run for tens of seconds: it exits 130 with one line, quickly,
-    with no output and no temporary file. (The time is printed, not asserted tightly: the
-    machine is shared; the bound says it did not finish the remaining work.)"""
+LONG_SWEEP = ('scenario = "paper.toml"\n[axes]\n'
+              "drop_height = { start = 0.02, stop = 0.5, num = 1000 }\n"
+              "suspension_damping = { start = 0.0, stop = 400.0, num = 500 }\n")
+
+
+@pytest.mark.parametrize("command, wait", [("sweep", 6.0), ("paper", 4.0)])
+def test_ctrl_c_stops_a_long_command_within_seconds_and_leaves_nothing(tmp_path, command, wait):
+    """SIGINT a sweep of 500,000 cases (tens of seconds) or the paper report (about ten) while
+    it computes: it exits 130 with one line, quickly, with no output and no temporary file.
+    (The time is printed, not asserted tightly: the machine is shared; the bound says it did
+    not finish the remaining work.)"""
     (tmp_path / "paper.toml").write_text(PAPER)
-    (tmp_path / "spec.toml").write_text(
-        'scenario = "paper.toml"\n[axes]\n'
-        "drop_height = { start = 0.02, stop = 0.5, num = 1000 }\n"
-        "suspension_damping = { start = 0.0, stop = 400.0, num = 500 }\n")
+    (tmp_path / "spec.toml").write_text(LONG_SWEEP)
     out = tmp_path / "out"
-    process = subprocess.Popen([sys.executable, "-m", "softfall", "sweep",
-                                str(tmp_path / "spec.toml"), "--out", str(out)],
+    arguments = {"sweep": ["sweep", str(tmp_path / "spec.toml")], "paper": ["paper"]}[command]
+    process = subprocess.Popen([sys.executable, "-m", "softfall", *arguments, "--out", str(out)],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(6.0)
-    assert process.poll() is None, "the sweep ended before it could be interrupted"
+    time.sleep(wait)
+    assert process.poll() is None, "the command ended before it could be interrupted"
     sent = time.monotonic()
     process.send_signal(signal.SIGINT)
     _, stderr = process.communicate(timeout=60)
     stopped = time.monotonic() - sent
-    print(f"stopped {stopped:.2f} s after SIGINT")
+    print(f"{command} stopped {stopped:.2f} s after SIGINT")
     assert process.returncode == 130, stderr
     assert stderr.splitlines() == ["interrupted: stopped; no output was written"], stderr
     assert stopped < 10.0
-    assert not out.exists() or not any(out.iterdir())
+    assert not out.exists() or not any(out.rglob("*"))
     assert not list(tmp_path.rglob("*.partial"))
 
 

@@ -176,7 +176,7 @@ def paper(scenario_path, out_dir, force):
 
     prepare_outputs(out_dir, ("report.html", "report.md"), force)
     bar = Progress(TextColumn("{task.description:<40}"), BarColumn(), TimeElapsedColumn(),
-                   console=errors, transient=True)
+                   console=errors, transient=True, disable=not errors.is_terminal)
     task = bar.add_task("paper report", total=1.0)
 
     def start():  # once the inputs are checked: no progress is shown for a refusal
@@ -208,7 +208,7 @@ def sweep(spec, out_dir, force):
     plan = plan_sweep(spec, out_dir, force)
     load_fast_engine()
     with Progress(BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), console=errors,
-                  transient=True) as bar:
+                  transient=True, disable=not errors.is_terminal) as bar:
         task = bar.add_task("cases", total=len(plan.cases))
         dataset = run_sweep(plan, progress=lambda done: bar.update(task, completed=done))
     failed = int((dataset["error"] > 0).sum())

@@ -102,8 +102,11 @@ RULES: dict[str, Rule] = {
     "sprung_mass": POSITIVE, "unsprung_mass": POSITIVE, "suspension_stiffness": POSITIVE,
     "suspension_damping": NONNEGATIVE, "gravity": POSITIVE, "radius": POSITIVE,
     "width": POSITIVE, "drop_height": NONNEGATIVE,
-    "n": POSITIVE, "k_c": FINITE, "k_phi": FINITE, "cohesion": NONNEGATIVE,
-    "density": POSITIVE, "friction_angle": Rule(0.0, 90.0, high_open=True),
+    # n: Bekker's exponent is below 2 in published soils; 4 leaves room and keeps Eq. (31)'s
+    # 10^(2(n+2)) and the density law finite. Density: no soil is near 10,000 kg/m^3.
+    "n": Rule(0.0, 4.0, low_open=True), "k_c": FINITE, "k_phi": FINITE, "cohesion": NONNEGATIVE,
+    "density": Rule(0.0, 10_000.0, low_open=True),
+    "friction_angle": Rule(0.0, 90.0, high_open=True),
     "moisture": NONNEGATIVE, "diameter_exponent": FINITE,
     "multipass_k1": POSITIVE, "multipass_k2": NONNEGATIVE, "multipass_k3": NONNEGATIVE,
     "wong_k0": NONNEGATIVE, "wong_kuA": NONNEGATIVE,
