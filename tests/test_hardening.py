@@ -82,6 +82,11 @@ def test_the_kernel_never_writes_past_the_arrays_it_is_given():
             fast.simulate_rows(given[None], nodes, weights, table, summary)
             assert np.all(memory[size:] == 7.0), "wrote past the table"
             codes.append(int(summary[0, 2]))
+        for shape in ((1, 5), (2, len(fast.PARAMETERS))):  # too few parameters, or rows
+            try:
+                fast.simulate_rows(np.ones(shape), nodes, weights, table, summary)
+            except ValueError:
+                codes.append(-1)
         print(*codes)
     """.replace("{paper!r}", repr(str(EXAMPLES / "paper.toml")))
     done = _python(code, 120)
@@ -90,6 +95,7 @@ def test_the_kernel_never_writes_past_the_arrays_it_is_given():
     bad_arrays = fast.ERRORS.index("bad_arrays")
     assert codes[:3] == [bad_arrays] * 3 and codes[5] == bad_arrays
     assert codes[3] == codes[4] == 0  # a table of 2 rows: the run stops at 2 falls
+    assert codes[6:] == [-1, -1]  # refused before any row runs
 
 
 def test_a_run_that_ends_by_max_falls_does_not_depend_on_t_end():

@@ -1089,8 +1089,13 @@ def simulate_rows(parameters, nodes, weights, falls, summary):
     """Run every row of `parameters` in turn, without the GIL (so that threads run rows side by
     side); fills `falls` (cases x max_falls x fields) and `summary` (cases x 6: falls,
     termination, error, flags, residual, final soil work)."""
+    cases = parameters.shape[0]
+    if (parameters.shape[1] < len(PARAMETERS) or nodes.shape[0] < cases
+            or weights.shape[0] < cases or nodes.shape[1] != weights.shape[1]
+            or falls.shape[0] < cases or summary.shape[0] < cases or summary.shape[1] < 6):
+        raise ValueError("simulate_rows: the arrays do not fit the parameter rows")
     empty = np.empty((0, len(SAMPLE_FIELDS)))
-    for case in range(parameters.shape[0]):
+    for case in range(cases):
         result = simulate_case(parameters[case], nodes[case], weights[case], falls[case], empty)
         summary[case, 0], summary[case, 1], summary[case, 2] = result[0], result[1], result[2]
         summary[case, 3], summary[case, 4], summary[case, 5] = result[3], result[4], result[7]

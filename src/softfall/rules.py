@@ -70,12 +70,15 @@ class Rule:
                                      f"{type(value).__name__}")
         return self.check_si(field, value, float(value))
 
-    def check_si(self, field: str, shown, value: float) -> float:
-        """`value` (SI) checked, the error showing the value as the user gave it (`shown`)."""
+    def check_si(self, field: str, shown, value: float, si_unit: str = "") -> float:
+        """`value` (SI) checked, the error showing the value as the user gave it (`shown`) and,
+        where that differs, in SI (`si_unit`)."""
         if not math.isfinite(value):
             raise SoftfallInputError(f"{field} = {shown!r}: must be a finite number")
         if self.broken([value])[0]:
-            raise SoftfallInputError(f"{field} = {shown!r}: must be {self.describe()}")
+            given = f"{shown!r}" if value == shown else f"{shown!r} (= {value:g} {si_unit})"
+            raise SoftfallInputError(f"{field} = {given}: must be {self.describe()}"
+                                     + (f" {si_unit}" if si_unit and value != shown else ""))
         return value
 
     def check_array(self, field: str, values) -> np.ndarray:

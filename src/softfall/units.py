@@ -103,7 +103,7 @@ def read_quantities(table: dict, schema: dict[str, tuple[str, str]], where: str)
         kind, rule = schema[name]
         field = f"{where}.{key}" if where else key
         value = to_si(field, FINITE.check(field, raw), unit, kind)
-        RULES[rule].check_si(field, raw, value)
+        RULES[rule].check_si(field, raw, value, next(iter(UNITS[kind])))
         if name in values:
             raise SoftfallInputError(f"{where}: field {name!r} is given twice")
         values[name] = value
