@@ -86,7 +86,7 @@ CASES = {
     "t_end 1e300": (run_with(scenario(('"t_end [s]" = 3.0', '"t_end [s]" = 1e300'))),
                     "t_end = 1e+300 s is"),
     "t_end negative ms": (run_with(scenario(('"t_end [s]" = 3.0', '"t_end [ms]" = -1'))),
-                          "run.t_end [ms] = -1: must be > 0"),
+                          "run.t_end [ms] = -1 (= -0.001 s): must be > 0 s"),
     "t_end unknown unit": (run_with(scenario(('"t_end [s]" = 3.0', '"t_end [h]" = 1'))),
                            "unit 'h' is not allowed here"),
     "stiffness 1e300": (run_with(scenario(("= 40000.0", "= 1e300"))),
