@@ -19,9 +19,9 @@ What differs from the reference engine is only how the equations are solved:
 * closed-form stages are searched in pieces that can hold at most one crossing of each
   boundary: in dwell, from turn to turn of the load (the load's rate solves the sprung mass's
   oscillator equation, so its zeros are in closed form, half a damped period apart); in
-  flight, a twentieth of the suspension's period, or longer while the oscillator's energy
-  bounds show that the wheel's velocity keeps its sign, or its acceleration does (then its ends
-  show every crossing).
+  flight, pieces certified to hold at most one zero of the wheel's velocity, by the
+  oscillator's energy bounds: while the velocity keeps its sign, or its acceleration does (then
+  its ends show every crossing).
 
 One case is one call of :func:`simulate_case` on a row of parameters (:data:`PARAMETERS`);
 :func:`simulate_rows` runs many rows without the GIL, for threads to share out.
@@ -63,6 +63,10 @@ TERMINATIONS = ("t_end", "max_falls", "rest")
 #: steps and pieces; "bad_arrays": the arrays it was given cannot hold its falls.
 ERRORS = ("none", "sinkage_beyond_radius", "contact_past_45_degrees", "step_budget",
           "bad_arrays")
+#: Flight pieces are certified to show every event at their ends (see the flight stage), but
+#: no shorter than this fraction of a twentieth of the suspension's period: where the wheel's
+#: speed and acceleration both vanish at once, a hop shorter than that may pass unseen.
+SHORTEST_PIECE = 1e-6
 #: Most integration steps and closed-form pieces a case may take: a guard, far above what a
 #: run within softfall.rules.MAX_PERIODS needs (20 steps a period), against a run that cannot end.
 MAX_STEPS = 20_000_000
@@ -954,12 +958,15 @@ def simulate_case(p, nodes, weights, falls, samples):
                     if steps > MAX_STEPS:
                         error = 3
                         break
-                    # Bounds from the suspension's oscillator (Eqs. 25-26 with F = 0), whose
-                    # energy only decays: |w| <= speed, |w'| and so |w''| likewise. The wheel's
-                    # speed is the centre of mass's, g t + const, less at most `swing`: while
-                    # the centre's speed is farther than that from 0, v_us keeps its sign. Or
-                    # while the wheel's acceleration is farther from 0 than the jerk can move it
-                    # in the piece, v_us is monotone. Either way a piece's ends show its events.
+                    # A piece is certified to hold at most one zero of v_us, so that its ends
+                    # show every event (the apex; the touch or a lowest point). Bounds from the
+                    # suspension's oscillator (Eqs. 25-26 with F = 0), whose energy only decays:
+                    # |w| <= speed, |w'| and |w''| likewise, so |a_us'| <= `change`. Either the
+                    # centre of mass's speed, g t + const, stays farther than `swing` from 0
+                    # (v_us keeps its sign), or a_us keeps its sign for |a_us| / change (v_us is
+                    # monotone), or v_us does while |v_us| - |a_us| t - change t^2 / 2 > 0.
+                    # (A twentieth of a period, the bound before, let a hop of 0.5 um and 0.7 ms
+                    # in and out of the rut pass between a piece's ends.)
                     relative = y[2] - y[3]
                     energy = reduced * relative * relative + k_s * (y[0] - y[1]) ** 2  # 2E
                     speed = math.sqrt(energy / reduced)
@@ -967,7 +974,6 @@ def simulate_case(p, nodes, weights, falls, samples):
                     jerk = (k_s * speed + p[3] * math.sqrt(energy * (k_s + p[3] * p[3] / reduced))
                             / reduced) / reduced
                     centre = (m_s * y[2] + m_us * y[3]) / total
-                    piece = flight_step
                     if centre > swing or jerk == 0.0:  # (no oscillation: free fall with the body)
                         # v_us keeps its sign from here on, so the piece may run until the
                         # wheel must have touched: |w| <= amplitude puts it within
@@ -980,11 +986,14 @@ def simulate_case(p, nodes, weights, falls, samples):
                         by_then = (2.0 * reach / (root + centre) if centre > 0.0
                                    else (root - centre) / g)
                         piece = max(flight_step, (1.0 + 1e-6) * by_then)
-                    elif centre < -swing:
-                        piece = max(piece, (-swing - centre) / g)
-                    if jerk > 0.0:
-                        piece = max(piece, abs(_event_slope(2, 0, y, p)) * total
-                                    / ((1.0 + 1e-6) * m_s * jerk))
+                    else:
+                        piece = (-swing - centre) / g if centre < -swing else 0.0
+                        change = (1.0 + 1e-6) * m_s / total * jerk
+                        accel, velocity = abs(_event_slope(2, 0, y, p)), abs(y[3])
+                        spread = accel + math.sqrt(accel * accel + 2.0 * change * velocity)
+                        piece = max(piece, accel / change,
+                                    2.0 * velocity / spread if spread > 0.0 else 0.0,
+                                    SHORTEST_PIECE * flight_step)
                     tb = min(ta + piece, t_end - t0)
                     _flight_state(tb, y_start, p, probe)
                     best = 1e300

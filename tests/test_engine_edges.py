@@ -1,0 +1,101 @@
+"""The engines at their edges: short hops on stiff Wong lines, tiny drops, near-critical
+damping, low gravity. The reference engine (scipy, every stage integrated) is the check."""
+
+import warnings
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from softfall import Options, Rover, Run, Scenario, Wheel, get_soil, simulate
+from softfall.errors import SoftfallInputError
+
+HOP = Scenario(
+    rover=Rover(40.0, 10.0, 2e4, 200.0), wheel=Wheel(0.25, 0.20),
+    soil=replace(get_soil("dry-sand"), wong_k0=4e9, wong_kuA=0.0),
+    drop_height=0.30, gravity=9.81, options=Options(force_law="triangular", memory="wong"),
+    run=Run(t_end=2.0, max_falls=50, rtol=1e-10))
+
+
+def _quietly(scenario, engine):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return simulate(scenario, engine=engine)
+
+
+def test_a_hop_of_half_a_micrometre_is_seen_by_both_engines():
+    """The wheel lifts off the stiff Wong line at 0.1744 s at 3.1 mm/s, rises about 0.5 um and
+    lands again 0.7 ms later. The fast engine's flight pieces of a twentieth of the suspension's
+    period stepped over it (no touch at 0.1752 s, every later fall off). Checked three ways: the
+    two engines, and a free flight of the two masses from the lift-off state, integrated here
+    (Eqs. 25-26 with no soil force), that must come back to the rut at the engines' landing."""
+    fast, reference = _quietly(HOP, "fast"), _quietly(HOP, "reference")
+    touches = fast.falls["touch_time [s]"].to_numpy()
+    assert np.any(np.abs(touches - 0.175175) < 5e-6), touches[:4]
+    assert len(fast.falls) == len(reference.falls)
+    for column in ("touch_time [s]", "sinkage_max [m]"):
+        assert np.allclose(fast.falls[column], reference.falls[column], rtol=1e-6, atol=0)
+
+    hop = fast.falls.index[np.abs(touches - 0.175175) < 5e-6][0]
+    lift = fast.falls["liftoff_time [s]"].iloc[hop - 1]
+    series = fast.timeseries
+    at = series.index[np.isclose(series["time [s]"], lift, rtol=0, atol=1e-12)][0]
+    state = series.loc[at, ["z_s [m]", "z_us [m]", "v_s [m/s]", "v_us [m/s]"]].to_numpy(float)
+    rover, g = HOP.rover, HOP.gravity
+
+    def free(t, y):  # Eqs. (25-26) with F = 0, z down
+        spring = rover.suspension_stiffness * (y[0] - y[1]) + rover.suspension_damping * (
+            y[2] - y[3])
+        return [y[2], y[3], g - spring / rover.sprung_mass, g + spring / rover.unsprung_mass]
+
+    def lands(t, y):
+        return y[1] - state[1]
+
+    lands.terminal, lands.direction = True, 1
+    flight = solve_ivp(free, (0.0, 0.01), state, method="DOP853", rtol=1e-12, atol=1e-15,
+                       events=lands, first_step=1e-7)
+    assert flight.status == 1 and flight.t_events[0][0] > 1e-4  # lands after a real flight
+    assert lift + flight.t_events[0][0] == pytest.approx(touches[hop], abs=1e-8)
+    assert 0.3e-6 < state[1] - flight.y[1].min() < 1e-6  # the hop's height: half a micrometre
+
+
+def corner_scenarios(count, seed):
+    """The hard corner: stiff Wong lines (k_0 1e7-1e10 Pa/m), drops down to 1 mm, damping
+    ratios 0.5-1.5 of the suspension, low gravity."""
+    rng = np.random.default_rng(seed)
+    sand = get_soil("dry-sand")
+    for _ in range(count):
+        m_s, m_us, k_s = rng.uniform(10, 80), rng.uniform(2, 15), rng.uniform(5e3, 5e4)
+        ratio = rng.uniform(0.5, 1.5)
+        yield Scenario(
+            rover=Rover(m_s, m_us, k_s, 2 * ratio * (k_s * m_s) ** 0.5),
+            wheel=Wheel(rng.uniform(0.1, 0.3), rng.uniform(0.1, 0.25)),
+            soil=replace(sand, wong_k0=10 ** rng.uniform(7, 10), wong_kuA=10 ** rng.uniform(8, 11)),
+            drop_height=float(rng.choice([0.001, 0.005, 0.05, 0.3])),
+            gravity=float(rng.choice([1.62, 3.71, 9.81])),
+            options=Options(memory="wong", force_law=str(rng.choice(["triangular",
+                                                                     "bekker-arc"]))),
+            run=Run(t_end=0.6, max_falls=8, rtol=1e-10))
+
+
+def test_engines_agree_in_the_stiff_corner():
+    """Same falls and termination, per-fall sinkage and touch times to 1e-6 relative to each
+    value (floored at 1e-3 of the run's largest): at rtol 1e-10 both engines are far inside."""
+    compared = 0
+    for scenario in corner_scenarios(40, seed=11):
+        try:
+            reference = _quietly(scenario, "reference")
+        except SoftfallInputError:
+            with pytest.raises(SoftfallInputError):
+                _quietly(scenario, "fast")
+            continue
+        fast = _quietly(scenario, "fast")
+        assert len(fast.falls) == len(reference.falls), scenario
+        assert fast.termination == reference.termination, scenario
+        for column in ("sinkage_max [m]", "touch_time [s]"):
+            a, b = reference.falls[column].to_numpy(), fast.falls[column].to_numpy()
+            scale = np.maximum(np.abs(a), max(1e-3 * np.nanmax(np.abs(a)), 1e-12))
+            assert np.nanmax(np.abs(a - b) / scale) < 1e-6, (column, scenario)
+        compared += 1
+    assert compared >= 30
