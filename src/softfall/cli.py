@@ -290,3 +290,20 @@ def soils(soil_file):
             soil.source,
         )
     console.print(table)
+
+
+@main.command()
+@click.argument("scenario", type=click.Path(path_type=Path), required=False)
+@click.option("--port", type=int, default=5006, show_default=True)
+@click.option("--address", default="127.0.0.1", show_default=True,
+              help="Where to listen; 0.0.0.0 serves other machines too (with --allow-origin).")
+@click.option("--allow-origin", "allow_origins", multiple=True, metavar="HOST:PORT",
+              help="A further host:port by which browsers may reach the page (repeatable).")
+@click.option("--no-browser", is_flag=True, help="Do not open a browser tab.")
+@clean_errors
+def explore(scenario, port, address, allow_origins, no_browser):
+    """Explore SCENARIO (default: the paper's) in the browser: every input, live plots."""
+    from .explore import serve
+
+    serve(scenario, port=port, address=address, show=not no_browser,
+          allow_origins=allow_origins)

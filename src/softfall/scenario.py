@@ -266,3 +266,56 @@ def load_scenario(path) -> Scenario:
     path = Path(path)
     data = read_toml(path, "scenario")
     return scenario_from_dict(data, path.parent, name=path.stem)
+
+
+# --- writing TOML ----------------------------------------------------------------------------
+
+
+def _si_key(name: str, kind: str) -> str:
+    """``"radius [m]"``: the field's name with the SI unit of its kind."""
+    from .units import UNITS
+
+    return f"{name} [{next(iter(UNITS[kind]))}]"
+
+
+def soil_table(soil: Soil) -> dict:
+    """The ``[soil]`` table of `soil`'s own fields, in SI (density-law moduli left to the law)."""
+    from .soils import SOIL_QUANTITIES
+
+    table = {"moduli": soil.moduli} if soil.moduli != "given" else {}
+    for name, (kind, _) in SOIL_QUANTITIES.items():
+        value = getattr(soil, name)
+        if value is not None and not (soil.moduli == "density-law" and name in ("k_c", "k_phi")):
+            table[_si_key(name, kind)] = value
+    table.update({key: getattr(soil, key) for key in ("description", "notes", "source")
+                  if getattr(soil, key)})
+    return table
+
+
+def scenario_to_dict(scenario: Scenario) -> dict:
+    """The tables of a scenario TOML file that :func:`scenario_from_dict` reads back as `scenario`.
+
+    Every quantity is written in SI, the soil inline (its set name is not kept) and gravity as
+    a number.
+    """
+    def quantities(record, schema):
+        return {_si_key(key, schema[key][0]) if key in schema else key: value
+                for key, value in vars(record).items()}
+
+    return {
+        "name": scenario.name,
+        "rover": quantities(scenario.rover, _ROVER),
+        "wheel": quantities(scenario.wheel, _WHEEL),
+        "soil": soil_table(scenario.soil),
+        "drop": {_si_key("height", _DROP["height"][0]): scenario.drop_height},
+        "environment": {_si_key("gravity", _ENVIRONMENT["gravity"][0]): scenario.gravity},
+        "model": quantities(scenario.options, _MODEL),
+        "run": quantities(scenario.run, _RUN),
+    }
+
+
+def scenario_toml(scenario: Scenario) -> str:
+    """`scenario` as TOML text that :func:`load_scenario` and ``softfall run`` read back."""
+    import tomli_w
+
+    return tomli_w.dumps(scenario_to_dict(scenario))

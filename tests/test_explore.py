@@ -1,0 +1,227 @@
+"""``softfall explore`` in a real headless Chromium: the page against ``simulate()`` itself.
+
+The server is the real command (``python -m softfall explore``) in a subprocess; Playwright drives
+Debian's Chromium (its own browser download is not used). Without a browser the browser tests
+skip, saying why. Expected values come from :func:`softfall.simulate` run here on the same inputs.
+"""
+
+import os
+import re
+import shutil
+import socket
+import statistics
+import subprocess
+import sys
+import time
+import tomllib
+import urllib.request
+import warnings
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import softfall
+from softfall.scenario import scenario_from_dict, scenario_toml
+
+from helpers import EXAMPLES, modified
+
+CHROMIUM = os.environ.get("SOFTFALL_CHROMIUM") or shutil.which("chromium") or "/usr/bin/chromium"
+DOCS_SCREENSHOT = Path(__file__).resolve().parent.parent / "docs" / "explore.png"
+STARTUP = 300  # s: a fresh checkout compiles the fast engine first (about a minute, more if busy)
+
+
+def quiet_simulate(scenario):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return softfall.simulate(scenario)
+
+
+@pytest.mark.parametrize("name", ["paper.toml", "mars-dry-sand.toml", "lunar-table2.toml"])
+def test_scenario_toml_reads_back_as_the_same_scenario(name):
+    scenario = softfall.load_scenario(EXAMPLES / name)
+    back = scenario_from_dict(tomllib.loads(scenario_toml(scenario)))
+    assert back == replace(scenario, soil=replace(scenario.soil, name="inline"))
+
+
+# --- the browser -----------------------------------------------------------------------------
+
+
+def _browser_missing() -> str | None:
+    try:
+        import playwright.sync_api  # noqa: F401
+    except ImportError:
+        return "the playwright Python package is not installed (pip install -e '.[test]')"
+    if not Path(CHROMIUM).exists():
+        return (f"no Chromium at {CHROMIUM} (apt-get install chromium, or set SOFTFALL_CHROMIUM);"
+                " .ci/run installs it")
+    return None
+
+
+browser_test = pytest.mark.skipif(_browser_missing() is not None,
+                                  reason=_browser_missing() or "")
+
+
+def _free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def _answers(url: str) -> bool:
+    try:
+        with urllib.request.urlopen(url, timeout=5) as response:
+            return response.status == 200
+    except OSError:
+        return False
+
+
+@pytest.fixture(scope="module")
+def paper_case():
+    """The paper scenario and its result, simulated here (compiling the engine if needed)."""
+    scenario = softfall.load_scenario(EXAMPLES / "paper.toml")
+    return scenario, quiet_simulate(scenario)
+
+
+@pytest.fixture(scope="module")
+def server(paper_case, tmp_path_factory):
+    port = _free_port()
+    log = (tmp_path_factory.mktemp("explore") / "server.log").open("w")
+    process = subprocess.Popen(
+        [sys.executable, "-m", "softfall", "explore", str(EXAMPLES / "paper.toml"),
+         "--port", str(port), "--no-browser"], stdout=log, stderr=subprocess.STDOUT)
+    url = f"http://127.0.0.1:{port}/"
+    deadline = time.monotonic() + STARTUP
+    while not _answers(url):
+        if process.poll() is not None or time.monotonic() > deadline:
+            process.kill()
+            pytest.fail(f"softfall explore did not start; see {log.name}")
+        time.sleep(0.5)
+    yield url
+    process.terminate()
+    process.wait(timeout=30)
+    log.close()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as playwright:
+        chromium = playwright.chromium.launch(executable_path=CHROMIUM)
+        yield chromium
+        chromium.close()
+
+
+@pytest.fixture
+def page(server, browser):
+    """A fresh page (one server session), loaded and drawn; no request may leave the machine."""
+    context = browser.new_context(viewport={"width": 1500, "height": 1250}, accept_downloads=True)
+    tab = context.new_page()
+    tab.set_default_timeout(15_000)
+    outside = []
+    tab.on("request", lambda request: outside.append(request.url)
+           if not request.url.startswith((server, "ws://127.0.0.1", "data:", "blob:")) else None)
+    tab.goto(server)
+    tab.wait_for_function("() => window.Bokeh && Bokeh.documents.length > 0 && "
+                          "Bokeh.documents[0].get_model_by_name('current-series') !== null && "
+                          "Bokeh.documents[0].get_model_by_name('current-series').data.t.length")
+    yield tab
+    context.close()
+    assert not outside, f"the page fetched from outside the server: {outside}"
+
+
+def number_input(page, label: str):
+    """The input whose label starts with `label` (labels go on with the allowed range)."""
+    return page.get_by_label(re.compile("^" + re.escape(label)))
+
+
+def enter(page, label: str, value) -> None:
+    field = number_input(page, label)
+    field.fill(str(value))
+    field.press("Enter")
+
+
+def source_column(page, source: str, column: str) -> np.ndarray:
+    values = page.evaluate("([source, column]) => Array.from(Bokeh.documents[0]"
+                           ".get_model_by_name(source).data[column])", [source, column])
+    return np.array([np.nan if v is None else v for v in values], dtype=float)
+
+
+def first_fall_sinkage_cell(page) -> str:
+    return page.locator("table tbody tr").first.locator("td").nth(3).inner_text()
+
+
+def shown(value_m: float) -> str:
+    """A sinkage [m] as the table shows it: mm to 4 significant digits."""
+    return f"{value_m * 1e3:.4g}"
+
+
+def wait_for_table(page, expected: str) -> None:
+    deadline = time.monotonic() + 10
+    while first_fall_sinkage_cell(page) != expected:
+        if time.monotonic() > deadline:
+            raise AssertionError(f"table shows {first_fall_sinkage_cell(page)!r}, "
+                                 f"simulate() gives {expected!r}")
+        page.wait_for_timeout(50)
+
+
+def assert_plots_show(page, result, case="current") -> None:
+    """The plotted series of `case` are `result`'s, in the plots' units (mm, N)."""
+    series = result.timeseries
+    np.testing.assert_allclose(source_column(page, f"{case}-series", "t"), series["time [s]"],
+                               rtol=1e-12)
+    np.testing.assert_allclose(source_column(page, f"{case}-series", "z_us"),
+                               series["z_us [m]"] * 1e3, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(source_column(page, f"{case}-series", "force"),
+                               series["soil_force [N]"], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(source_column(page, f"{case}-falls", "k_z") * 1e3,
+                               result.falls["k_z [N/m^(n+1/2)]"], rtol=1e-9)
+
+
+@browser_test
+def test_drop_height_and_soil_set_redraw_what_simulate_gives(page, paper_case):
+    scenario, paper = paper_case
+    assert first_fall_sinkage_cell(page) == shown(paper.falls["sinkage_max [m]"][0])
+    assert_plots_show(page, paper)
+
+    higher = replace(scenario, drop_height=0.3)
+    expected = quiet_simulate(higher)
+    enter(page, "height [m]", 0.3)
+    wait_for_table(page, shown(expected.falls["sinkage_max [m]"][0]))
+    assert_plots_show(page, expected)
+
+    # A Table 1 soil gives its own moduli, so the soil cannot follow the density law.
+    page.get_by_label("soil_change").select_option("none")
+    page.get_by_label("soil set").select_option("lete-sand")
+    loose = modified(higher, soil=softfall.get_soil("lete-sand"), options={"soil_change": "none"})
+    expected = quiet_simulate(loose)
+    wait_for_table(page, shown(expected.falls["sinkage_max [m]"][0]))
+    assert_plots_show(page, expected)
+    assert number_input(page, "k_phi [kN/m^(n+2)]").input_value() == "5301"
+
+
+@browser_test
+def test_bad_values_are_reported_and_the_last_result_kept(page, paper_case, server):
+    _, paper = paper_case
+    good = shown(paper.falls["sinkage_max [m]"][0])
+    message = page.locator(".alert-danger").locator("div").first
+    enter(page, "sprung_mass [kg]", -40)
+    message.wait_for()
+    assert "Not simulated: rover.sprung_mass [kg] = -40.0: must be > 0" in message.inner_text()
+    assert first_fall_sinkage_cell(page) == good
+    assert _answers(server)
+
+    enter(page, "sprung_mass [kg]", 40)
+    message.wait_for(state="hidden")
+    enter(page, "radius [m]", 0.02)  # the paper's wheel sinks 37 mm at its first fall
+    message.wait_for()
+    assert "exceeds the wheel radius 0.02 m" in message.inner_text()  # SinkageBeyondRadiusError
+    assert first_fall_sinkage_cell(page) == good
+    assert _answers(server)
+
+    enter(page, "radius [m]", 0.2)
+    message.wait_for(state="hidden")
+    assert first_fall_sinkage_cell(page) == good
