@@ -150,21 +150,23 @@ def source_column(page, source: str, column: str) -> np.ndarray:
     return np.array([np.nan if v is None else v for v in values], dtype=float)
 
 
-def first_fall_sinkage_cell(page) -> str:
-    return page.locator("table tbody tr").first.locator("td").nth(3).inner_text()
+def sinkage_column(page) -> list[str]:
+    """The per-fall table's "sinkage max [mm]" column as shown."""
+    return page.locator("table tbody tr").locator("td:nth-child(4)").all_inner_texts()
 
 
-def shown(value_m: float) -> str:
-    """A sinkage [m] as the table shows it: mm to 4 significant digits."""
-    return f"{value_m * 1e3:.4g}"
+def shown(result) -> list[str]:
+    """The falls' sinkages as the table shows them: mm to 4 significant digits."""
+    return [f"{value * 1e3:.4g}" for value in result.falls["sinkage_max [m]"]]
 
 
-def wait_for_table(page, expected: str) -> None:
+def wait_for_table(page, result) -> None:
+    """Wait until the table's sinkages are `result`'s, as shown (fails after 10 s)."""
     deadline = time.monotonic() + 10
-    while first_fall_sinkage_cell(page) != expected:
+    while sinkage_column(page) != shown(result):
         if time.monotonic() > deadline:
-            raise AssertionError(f"table shows {first_fall_sinkage_cell(page)!r}, "
-                                 f"simulate() gives {expected!r}")
+            raise AssertionError(f"table shows {sinkage_column(page)}, "
+                                 f"simulate() gives {shown(result)}")
         page.wait_for_timeout(50)
 
 
@@ -184,13 +186,13 @@ def assert_plots_show(page, result, case="current") -> None:
 @browser_test
 def test_drop_height_and_soil_set_redraw_what_simulate_gives(page, paper_case):
     scenario, paper = paper_case
-    assert first_fall_sinkage_cell(page) == shown(paper.falls["sinkage_max [m]"][0])
+    assert sinkage_column(page) == shown(paper)
     assert_plots_show(page, paper)
 
     higher = replace(scenario, drop_height=0.3)
     expected = quiet_simulate(higher)
     enter(page, "height [m]", 0.3)
-    wait_for_table(page, shown(expected.falls["sinkage_max [m]"][0]))
+    wait_for_table(page, expected)
     assert_plots_show(page, expected)
 
     # A Table 1 soil gives its own moduli, so the soil cannot follow the density law.
@@ -198,7 +200,7 @@ def test_drop_height_and_soil_set_redraw_what_simulate_gives(page, paper_case):
     page.get_by_label("soil set").select_option("lete-sand")
     loose = modified(higher, soil=softfall.get_soil("lete-sand"), options={"soil_change": "none"})
     expected = quiet_simulate(loose)
-    wait_for_table(page, shown(expected.falls["sinkage_max [m]"][0]))
+    wait_for_table(page, expected)
     assert_plots_show(page, expected)
     assert number_input(page, "k_phi [kN/m^(n+2)]").input_value() == "5301"
 
@@ -206,12 +208,12 @@ def test_drop_height_and_soil_set_redraw_what_simulate_gives(page, paper_case):
 @browser_test
 def test_bad_values_are_reported_and_the_last_result_kept(page, paper_case, server):
     _, paper = paper_case
-    good = shown(paper.falls["sinkage_max [m]"][0])
+    good = shown(paper)
     message = page.locator(".alert-danger").locator("div").first
     enter(page, "sprung_mass [kg]", -40)
     message.wait_for()
     assert "Not simulated: rover.sprung_mass [kg] = -40.0: must be > 0" in message.inner_text()
-    assert first_fall_sinkage_cell(page) == good
+    assert sinkage_column(page) == good
     assert _answers(server)
 
     enter(page, "sprung_mass [kg]", 40)
@@ -219,9 +221,107 @@ def test_bad_values_are_reported_and_the_last_result_kept(page, paper_case, serv
     enter(page, "radius [m]", 0.02)  # the paper's wheel sinks 37 mm at its first fall
     message.wait_for()
     assert "exceeds the wheel radius 0.02 m" in message.inner_text()  # SinkageBeyondRadiusError
-    assert first_fall_sinkage_cell(page) == good
+    assert sinkage_column(page) == good
     assert _answers(server)
 
     enter(page, "radius [m]", 0.2)
     message.wait_for(state="hidden")
-    assert first_fall_sinkage_cell(page) == good
+    assert sinkage_column(page) == good
+
+
+@browser_test
+def test_pinned_case_is_overlaid_and_compared(page, paper_case):
+    scenario, paper = paper_case
+    page.get_by_role("button", name="pin this case").click()
+    page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('pinned-series')"
+                           ".data.t.length > 0")
+    page.get_by_label("soil_change").select_option("none")
+    constant = quiet_simulate(modified(scenario, options={"soil_change": "none"}))
+    wait_for_table(page, constant)
+    assert_plots_show(page, constant, "current")
+    assert_plots_show(page, paper, "pinned")
+    assert page.get_by_text("pinned -> current: model.soil_change: 'density-law' -> 'none'",
+                            exact=True).is_visible()
+
+    page.get_by_role("button", name="unpin").click()
+    page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('pinned-series')"
+                           ".data.t.length === 0")
+    assert_plots_show(page, constant, "current")
+
+
+def download(page, name: str, folder: Path) -> Path:
+    with page.expect_download() as event:
+        page.get_by_role("button", name=name).click()
+    target = folder / name
+    event.value.save_as(target)
+    return target
+
+
+@browser_test
+def test_downloads_reload_and_rerun(page, paper_case, tmp_path):
+    import xarray as xr
+
+    scenario, _ = paper_case
+    lower = replace(scenario, drop_height=0.1)
+    expected = quiet_simulate(lower)
+    enter(page, "height [m]", 0.1)
+    wait_for_table(page, expected)
+
+    loaded = softfall.load_scenario(download(page, "scenario.toml", tmp_path))
+    assert replace(loaded, name=lower.name) == replace(lower, soil=replace(lower.soil,
+                                                                          name="inline"))
+    rerun = quiet_simulate(loaded)
+    pd.testing.assert_frame_equal(rerun.falls, expected.falls, rtol=1e-12)
+
+    falls = pd.read_csv(download(page, "falls.csv", tmp_path))
+    pd.testing.assert_frame_equal(falls, expected.falls, rtol=1e-12, check_dtype=False)
+    series = pd.read_csv(download(page, "timeseries.csv", tmp_path))
+    pd.testing.assert_frame_equal(series, expected.timeseries, rtol=1e-12, check_dtype=False)
+    energy = pd.read_csv(download(page, "energy.csv", tmp_path))
+    pd.testing.assert_frame_equal(energy, expected.energy, rtol=1e-12, atol=1e-12,
+                                  check_dtype=False)
+    with xr.open_dataset(download(page, "result.nc", tmp_path), engine="scipy") as dataset:
+        np.testing.assert_allclose(dataset["sinkage_max"], expected.falls["sinkage_max [m]"],
+                                   rtol=1e-12)
+        assert dataset["sinkage_max"].attrs["units"] == "m"
+
+
+MEASURE_REDRAWS = """() => {
+    window.redraws = [];
+    Bokeh.documents[0].get_model_by_name('current-series').change.connect(() =>
+        requestAnimationFrame(() => requestAnimationFrame(() =>
+            window.redraws.push(performance.now()))));
+}"""
+MARK_ENTER = """field => field.addEventListener('keydown', key => {
+    if (key.key === 'Enter') window.entered = performance.now(); }, true)"""
+
+
+@browser_test
+def test_latency_of_a_change_and_screenshots(page, paper_case, tmp_path, capsys):
+    """Time from Enter in the drop-height field to the plots redrawn (printed, not judged)."""
+    scenario, _ = paper_case
+    page.evaluate(MEASURE_REDRAWS)
+    height = number_input(page, "height [m]")
+    height.evaluate(MARK_ENTER)
+    latencies = []
+    for index, value in enumerate(np.linspace(0.10, 0.20, 12)):
+        height.fill(f"{value:.4f}")
+        height.press("Enter")
+        page.wait_for_function("count => window.redraws.length >= count", arg=index + 1)
+        latencies.append(page.evaluate("() => window.redraws.at(-1) - window.entered"))
+    expected = quiet_simulate(replace(scenario, drop_height=0.2))
+    wait_for_table(page, expected)
+    assert_plots_show(page, expected)
+    with capsys.disabled():
+        print(f"\nsoftfall explore, paper case: Enter to plots redrawn over {len(latencies)} "
+              f"changes: median {statistics.median(latencies):.0f} ms, min "
+              f"{min(latencies):.0f} ms, max {max(latencies):.0f} ms (target < 150 ms)")
+
+    page.get_by_role("button", name="pin this case").click()
+    page.get_by_label("soil_change").select_option("none")
+    constant = quiet_simulate(modified(scenario, drop_height=0.2, options={"soil_change": "none"}))
+    wait_for_table(page, constant)
+    page.screenshot(path=tmp_path / "explore.png", full_page=True)
+    assert (tmp_path / "explore.png").stat().st_size > 10_000
+    if os.environ.get("SOFTFALL_UPDATE_DOCS"):
+        page.screenshot(path=DOCS_SCREENSHOT, full_page=True)

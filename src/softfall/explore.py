@@ -162,9 +162,14 @@ def fall_table(falls):
 
 
 def _flatten(tables: dict) -> dict:
-    return {f"{section}.{key}" if isinstance(value, dict) else section: value
-            for section, table in tables.items()
-            for key, value in (table.items() if isinstance(table, dict) else [(None, table)])}
+    """``{"rover.sprung_mass [kg]": 40.0, "name": "paper", ...}`` from a scenario's tables."""
+    flat = {}
+    for section, table in tables.items():
+        if isinstance(table, dict):
+            flat.update({f"{section}.{key}": value for key, value in table.items()})
+        else:
+            flat[section] = table
+    return flat
 
 
 class Explorer:
