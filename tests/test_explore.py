@@ -324,4 +324,4 @@ def test_latency_of_a_change_and_screenshots(page, paper_case, tmp_path, capsys)
     page.screenshot(path=tmp_path / "explore.png", full_page=True)
     assert (tmp_path / "explore.png").stat().st_size > 10_000
     if os.environ.get("SOFTFALL_UPDATE_DOCS"):
-        page.screenshot(path=DOCS_SCREENSHOT, full_page=True)
+        page.screenshot(path=DOCS_SCREENSHOT)
