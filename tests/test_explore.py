@@ -46,6 +46,18 @@ def test_scenario_toml_reads_back_as_the_same_scenario(name):
     assert back == replace(scenario, soil=replace(scenario.soil, name="inline"))
 
 
+def test_explore_refuses_a_bad_scenario_in_one_line(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text((EXAMPLES / "paper.toml").read_text().replace('"width [m]" = 0.15',
+                                                                  '"width [m]" = -0.15'))
+    run = subprocess.run([sys.executable, "-m", "softfall", "explore", str(bad), "--no-browser",
+                          "--port", str(_free_port())], capture_output=True, text=True,
+                         timeout=STARTUP)
+    assert run.returncode == 2
+    assert "wheel.width [m] = -0.15: must be > 0" in run.stderr
+    assert "Traceback" not in run.stderr
+
+
 # --- the browser -----------------------------------------------------------------------------
 
 
@@ -188,6 +200,9 @@ def test_drop_height_and_soil_set_redraw_what_simulate_gives(page, paper_case):
     scenario, paper = paper_case
     assert sinkage_column(page) == shown(paper)
     assert_plots_show(page, paper)
+    assert paper.warnings and all(page.get_by_text(message).is_visible()
+                                  for message in paper.warnings)
+    assert number_input(page, "k_c [kN/m^(n+1)]").is_disabled()  # the density law's
 
     higher = replace(scenario, drop_height=0.3)
     expected = quiet_simulate(higher)
@@ -203,6 +218,8 @@ def test_drop_height_and_soil_set_redraw_what_simulate_gives(page, paper_case):
     wait_for_table(page, expected)
     assert_plots_show(page, expected)
     assert number_input(page, "k_phi [kN/m^(n+2)]").input_value() == "5301"
+    assert number_input(page, "k_phi [kN/m^(n+2)]").is_enabled()
+    assert expected.warnings == [] and page.locator(".alert-warning").is_hidden()
 
 
 @browser_test

@@ -202,6 +202,8 @@ class Explorer:
         self._filling = False
         self.fill(scenario_to_dict(scenario))
         self.soil_menu.param.watch(lambda event: self.choose_soil(event.new), "value")
+        self.choices["soil", "moduli"].param.watch(self._moduli_chosen, "value")
+        self._moduli_chosen()
         self.body_menu.param.watch(lambda event: self.choose_body(event.new), "value")
         for widget in self._inputs():
             widget.param.watch(lambda event: self.update(), "value")
@@ -257,6 +259,12 @@ class Explorer:
     def choose_soil(self, name: str) -> None:
         self.fill({"soil": soil_table(self.soils[name])})
         self.update()
+
+    def _moduli_chosen(self, *_) -> None:
+        """Under the density law, k_c and k_phi are the law's: shown, not entered."""
+        for field in ("k_c", "k_phi"):
+            self.numbers["soil", field][0].disabled = (self.choices["soil", "moduli"].value
+                                                       == "density-law")
 
     def choose_body(self, body: str) -> None:
         if body in GRAVITY:
@@ -323,8 +331,6 @@ class Explorer:
                     widget, unit = self.numbers["soil", field]
                     widget.value = getattr(soil, field) / _factor("soil", field, unit)
                 self._filling = False
-            for field in ("k_c", "k_phi"):
-                self.numbers["soil", field][0].disabled = soil.moduli == "density-law"
 
     def _summary(self) -> str:
         def line(case, result):
