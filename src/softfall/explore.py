@@ -89,7 +89,7 @@ def _number_input(section: str, field: str, unit: str) -> pn.widgets.FloatInput:
 
 
 def _series_sources():
-    """Data sources of the plots, per case: the time series, the energy audit, k_z per fall."""
+    """Data sources of the plots, per case: the time series and k_z per fall."""
     return {case: {"series": ColumnDataSource(dict(t=[], z_s=[], z_us=[], force=[], sinkage=[]),
                                               name=f"{case}-series"),
                    "falls": ColumnDataSource(dict(fall=[], k_z=[]), name=f"{case}-falls")}
@@ -297,24 +297,31 @@ class Explorer:
 
     def pin(self) -> None:
         self.pinned = self.current
-        self.draw()
+        self.draw_pinned()
 
     def unpin(self) -> None:
         self.pinned = None
-        self.draw()
+        self.draw_pinned()
+
+    def draw_pinned(self) -> None:
+        """The pinned case (dashed, grey bars) in the plots, or none; its comparison."""
+        series, falls = self.sources["pinned"]["series"], self.sources["pinned"]["falls"]
+        with pn.io.hold():
+            if self.pinned is None:
+                series.data = {column: [] for column in series.data}
+                falls.data = {column: [] for column in falls.data}
+            else:
+                series.data = _series_data(self.pinned)
+                falls.data = _falls_data(self.pinned, +0.2)
+            self.summary.object = self._summary()
 
     def draw(self) -> None:
-        """Show the current and pinned results in every plot, the table, the audit and warnings."""
+        """Show the current result in every plot, the table, the audit and the warnings."""
         result = self.current
         with pn.io.hold():
             self.message.visible = False
-            for case, offset in (("current", -0.2), ("pinned", 0.2)):
-                shown = getattr(self, case)
-                sources = self.sources[case]
-                sources["series"].data = _series_data(shown) if shown else dict(
-                    t=[], z_s=[], z_us=[], force=[], sinkage=[])
-                sources["falls"].data = (_falls_data(shown, offset) if shown
-                                         else dict(fall=[], k_z=[]))
+            self.sources["current"]["series"].data = _series_data(result)
+            self.sources["current"]["falls"].data = _falls_data(result, -0.2)
             energy = result.energy
             self.energy.data = {"t": energy["time [s]"].to_numpy(),
                                 **{column.split(" [")[0]: energy[column].to_numpy()
