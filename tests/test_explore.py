@@ -72,8 +72,10 @@ def _browser_missing() -> str | None:
     return None
 
 
-browser_test = pytest.mark.skipif(_browser_missing() is not None,
-                                  reason=_browser_missing() or "")
+BROWSER_MISSING = _browser_missing()
+if BROWSER_MISSING and os.environ.get("CI"):  # CI must run them, not skip them
+    pytest.fail(f"the browser tests cannot run: {BROWSER_MISSING}", pytrace=False)
+browser_test = pytest.mark.skipif(BROWSER_MISSING is not None, reason=BROWSER_MISSING or "")
 
 
 def _free_port() -> int:
