@@ -231,7 +231,7 @@ def test_bad_values_are_reported_and_the_last_result_kept(page, paper_case, serv
     message = page.locator(".alert-danger").locator("div").first
     enter(page, "sprung_mass [kg]", -40)
     message.wait_for()
-    assert "Not simulated: rover.sprung_mass [kg] = -40.0: must be > 0" in message.inner_text()
+    assert "Not simulated: rover.sprung_mass [kg] = -40: must be > 0" in message.inner_text()
     assert sinkage_column(page) == good
     assert _answers(server)
 

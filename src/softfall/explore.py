@@ -18,6 +18,7 @@ from bokeh.plotting import figure
 
 from .cli import SHOWN_COLUMNS
 from .errors import SoftfallInputError
+from .rules import FINITE, RULES
 from .scenario import (
     _DROP,
     _ENVIRONMENT,
@@ -57,10 +58,8 @@ NUMBER_INPUTS = {
 #: Kind of unit and rule of each number input, as the scenario reader checks them.
 SCHEMAS = {"rover": _ROVER, "wheel": _WHEEL, "soil": SOIL_QUANTITIES, "drop": _DROP,
            "environment": _ENVIRONMENT, "model": _MODEL, "run": _RUN}
-RULES = {"positive": "> 0", "nonnegative": ">= 0", "any": ""}
-#: Ranges the reader checks beyond the sign, or where a law is taken as valid.
+#: Where a law is taken as valid, beside the rule the reader checks (softfall.rules).
 EXTRA_RANGES = {
-    ("run", "rtol"): "1e-14 to 1e-3",
     ("soil", "density"): "law fitted {:g}-{:g}".format(*DENSITY_LAW_RANGE),
     ("soil", "k_c"): "from the law if moduli = density-law",
     ("soil", "k_phi"): "from the law if moduli = density-law",
@@ -82,7 +81,8 @@ def _factor(section: str, field: str, unit: str) -> float:
 
 
 def _number_input(section: str, field: str, unit: str) -> pn.widgets.FloatInput:
-    limits = [RULES[SCHEMAS[section][field][1]], EXTRA_RANGES.get((section, field), "")]
+    rule = RULES[SCHEMAS[section][field][1]]
+    limits = [rule.describe() if rule != FINITE else "", EXTRA_RANGES.get((section, field), "")]
     limits = "; ".join(text for text in limits if text)
     label = f"{field} [{unit}]" + (f"  ({limits})" if limits else "")
     return pn.widgets.FloatInput(name=label, value=None, width=260)
