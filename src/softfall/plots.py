@@ -2,15 +2,16 @@
 
 Every function returns ``(Figure, DataFrame)``; figures are built on ``matplotlib.figure.Figure``
 (no pyplot state), so they render anywhere, headless included. Axes show units; displacements
-are drawn downward-positive, as the model counts them (MODEL.md).
+are drawn downward-positive, as the model counts them (docs/model.md).
 """
 
 import numpy as np
 import pandas as pd
+from matplotlib.colors import to_rgb
 from matplotlib.figure import Figure
 
 from .pressure_sinkage import bekker_pressure, wong_repetitive_pressure, wong_unloading_modulus
-from .soil_change import DENSITY_LAW_RANGE, density_law_moduli
+from .soil_change import DENSITY_LAW_RANGE, density_law_moduli, multipass_factor
 
 CASE_STYLE = {"constant": dict(color="tab:blue"), "changing": dict(color="tab:red")}
 POINT_MARKERS = {1: ("o", "1 touch"), 2: ("s", "2 deepest"), 3: ("^", "3 lift-off"),
@@ -46,16 +47,16 @@ def unloading_stiffness(k_0: float, k_ua: float, max_sinkage: float, note: str):
     axes.plot(z_a * 1e3, k_a / 1e6, color="tab:purple")
     axes.set(xlabel="sinkage where unloading starts z_A [mm]",
              ylabel="unloading stiffness k_A [MN/m^3]",
-             title=f"Fig. 3: k_A = k_0 + k_uA z_A, Eq. (8) ({note})")
+             title=f"Fig. 3: k_A = k_0 + k_uA z_A, Eq. (8)\n{note}")
     axes.grid(alpha=0.3)
     return figure, pd.DataFrame({"z_A [m]": z_a, "k_A [Pa/m]": k_a})
 
 
-def loading_cycle(soil, plate_width: float, turning_points, note: str):
-    """Fig. 4: loading, unloading and reloading of a plate (Eqs. 7-8) through `turning_points`.
+def wong_path(soil, plate_width: float, turning_points) -> pd.DataFrame:
+    """A plate's pressure along loading and unloading (Eqs. 7-8) through `turning_points`.
 
     `turning_points` are sinkages [m] where the load reverses: deeper ones are virgin loading,
-    shallower ones unloading (at most to the residual sinkage ``z_r``).
+    shallower ones unloading (at most to the residual sinkage ``z_r``, where the pressure is 0).
     """
     args = (soil.k_c, soil.k_phi, soil.n, plate_width, soil.wong_k0, soil.wong_kuA)
     z, z_a, path = 0.0, 0.0, []
@@ -63,25 +64,106 @@ def loading_cycle(soil, plate_width: float, turning_points, note: str):
         if target > z:  # loading: elastic up to z_A, virgin beyond
             stretch = np.linspace(z, target, 120)
         else:
-            p_a = bekker_pressure(z_a, soil.k_c, soil.k_phi, soil.n, plate_width)
-            z_r = max(z_a - p_a / wong_unloading_modulus(z_a, soil.wong_k0, soil.wong_kuA), 0.0)
-            stretch = np.linspace(z, max(target, z_r), 120)
+            stretch = np.linspace(z, max(target, residual_sinkage(soil, plate_width, z_a)), 120)
         for point in stretch:
             z_a = max(z_a, point)
             path.append((point, float(wong_repetitive_pressure(point, z_a, *args)), z_a))
         z = stretch[-1]
-    frame = pd.DataFrame(path, columns=["sinkage [m]", "pressure [Pa]", "z_A [m]"])
-    virgin = np.linspace(0, max(turning_points), 200)
-    figure, axes = _figure()
+    return pd.DataFrame(path, columns=["sinkage [m]", "pressure [Pa]", "z_A [m]"])
+
+
+def residual_sinkage(soil, plate_width: float, z_a: float) -> float:
+    """Wong's ``z_r = z_A - p_A / k_A``: where unloading from ``z_A`` reaches zero pressure."""
+    p_a = bekker_pressure(z_a, soil.k_c, soil.k_phi, soil.n, plate_width)
+    return max(z_a - p_a / wong_unloading_modulus(z_a, soil.wong_k0, soil.wong_kuA), 0.0)
+
+
+def _virgin(axes, soil, plate_width, deepest):
+    virgin = np.linspace(0, deepest, 200)
     axes.plot(virgin * 1e3, bekker_pressure(virgin, soil.k_c, soil.k_phi, soil.n, plate_width)
-              / 1e3, color="0.7", lw=4, label="virgin curve, Eq. (2)")
+              / 1e3, color="0.75", lw=5, label="virgin curve, Eq. (2)")
+
+
+def repetitive_loading(soil, plate_width: float, cycles, note: str):
+    """Fig. 2: the soil's response to repeated loading and unloading (Eqs. 7-8): each cycle
+    loads to a new depth, unloads to zero pressure and reloads along the elastic line."""
+    turning_points = [z for deepest in cycles for z in (deepest, 0.0)]
+    frame = wong_path(soil, plate_width, turning_points)
+    figure, axes = _figure()
+    _virgin(axes, soil, plate_width, max(cycles))
     axes.plot(frame["sinkage [m]"] * 1e3, frame["pressure [Pa]"] / 1e3, color="tab:green",
-              label="loading-unloading-reloading, Eqs. (7-8)")
+              label=f"{len(cycles)} loading-unloading cycles, Eqs. (7-8)")
     axes.set(xlabel="sinkage z [mm]", ylabel="pressure p [kPa]",
-             title=f"Fig. 4: repetitive loading of a {plate_width:g} m plate\n({note})")
+             title=f"Fig. 2: response to repetitive loading, {soil.name} (n = {soil.n:g}), "
+                   f"{plate_width:g} m plate\n{note}")
     axes.legend()
     axes.grid(alpha=0.3)
     return figure, frame
+
+
+def loading_cycle(soil, plate_width: float, z_a: float, note: str):
+    """Fig. 4: one loading (O to A), unloading (A to B), reloading (B to A) and further loading
+    (A to C), with the text's residual sinkage ``z_r``, elastic rebound ``e_1 = z_A - z_r`` and
+    plastic part ``p_1 = z_r`` marked."""
+    deeper = 1.5 * z_a
+    frame = wong_path(soil, plate_width, [z_a, 0.0, deeper])
+    z_r = residual_sinkage(soil, plate_width, z_a)
+    pressure = lambda z: float(bekker_pressure(z, soil.k_c, soil.k_phi, soil.n,  # noqa: E731
+                                               plate_width)) / 1e3
+    figure, axes = _figure()
+    _virgin(axes, soil, plate_width, deeper)
+    axes.plot(frame["sinkage [m]"] * 1e3, frame["pressure [Pa]"] / 1e3, color="tab:green",
+              label="loading-unloading-reloading, Eqs. (7-8)")
+    points = {"O": (0.0, 0.0), "A": (z_a, pressure(z_a)), "B": (z_r, 0.0),
+              "C": (deeper, pressure(deeper))}
+    for name, (z, p) in points.items():
+        axes.plot(z * 1e3, p, "o", color="k", mfc="white", zorder=3)
+        axes.annotate(name, (z * 1e3, p), (-14, 6), textcoords="offset points", fontsize=12)
+    top = pressure(deeper)
+    for z, label in ((z_a, "z_A"), (z_r, "z_r")):
+        axes.axvline(z * 1e3, color="0.5", ls=":", lw=1)
+        axes.text(z * 1e3, -0.09 * top, label, ha="center", fontsize=10)
+    for start, end, label, height in ((0.0, z_r, "p_1 = z_r (plastic)", 0.08),
+                                      (z_r, z_a, "e_1 = z_A - z_r", 0.16)):
+        axes.annotate("", (end * 1e3, height * top), (start * 1e3, height * top),
+                      arrowprops=dict(arrowstyle="<|-|>", color="tab:purple"))
+        axes.text((start + end) / 2 * 1e3, (height + 0.015) * top, label, ha="center",
+                  color="tab:purple", fontsize=9)
+    axes.set(xlabel="sinkage z [mm]", ylabel="pressure p [kPa]", ylim=(-0.14 * top, 1.08 * top),
+             title=f"Fig. 4: loading, unloading and reloading, {soil.name} (n = {soil.n:g}), "
+                   f"{plate_width:g} m plate\n{note}")
+    axes.legend(loc="upper left")
+    axes.grid(alpha=0.3)
+    marks = pd.DataFrame([(name, z, p * 1e3) for name, (z, p) in points.items()]
+                         + [("z_r", z_r, 0.0), ("e_1", z_a - z_r, float("nan")),
+                            ("p_1", z_r, float("nan"))],
+                         columns=["point", "sinkage [m]", "pressure [Pa]"])
+    return figure, pd.concat([frame.assign(point=""), marks], ignore_index=True)
+
+
+def soil_over_passes(soil, passes: int, slips, density: float):
+    """Fig. 5: density and cohesion after each pass, Eqs. (9-10), at several slips ``i_p``;
+    ``i_p = 0`` (a falling wheel) is Eqs. (11-12) and Table 3."""
+    previous = np.arange(0, passes + 1)
+    figure, (left, right) = _figure(width=9.0, ncols=2)
+    data = {"previous passes n_p": previous}
+    for slip in slips:
+        factor = multipass_factor(previous, slip, soil.multipass_k1, soil.multipass_k2,
+                                  soil.multipass_k3)
+        data[f"factor at slip {slip:g} [-]"] = factor
+        style = dict(marker="o", label=f"slip i_p = {slip:g}" + (" (Eqs. 11-12)" if slip == 0
+                                                                   else ""))
+        left.plot(previous, density * factor / 1e3, **style)
+        right.plot(previous, soil.cohesion * factor, **style)
+    left.set(xlabel="previous passes n_p", ylabel="mass density [g/cm^3]")
+    right.set(xlabel="previous passes n_p", ylabel="cohesion c [Pa]")
+    for axes in (left, right):
+        axes.grid(alpha=0.3)
+        axes.legend(fontsize=8)
+    figure.suptitle(f"Fig. 5: soil properties over passes, Eqs. (9-10), k_1 = "
+                    f"{soil.multipass_k1:g}, k_2 = {soil.multipass_k2:g}, k_3 = "
+                    f"{soil.multipass_k3:g}")
+    return figure, pd.DataFrame(data)
 
 
 def density_law(n: float, density_span=(1400.0, 1900.0)):
@@ -166,30 +248,46 @@ def displacements(result, number: int, case: str, body_offset: float):
 
 
 def force_time(result, number: int, case: str):
-    """Figs. 12-13: soil force on the wheel against time."""
+    """Figs. 12-13: the soil's normal force against time, drawn as the paper does: the force of
+    the sinkage stage, zero in dwell and flight. The reaction that holds the wheel at rest in
+    dwell (the load it puts on the soil) is drawn apart, thin and dotted."""
     series = result.timeseries
+    sinking = series["stage"].isin(["sinkage", "elastic"])
+    normal = series["soil_force [N]"].where(sinking, 0.0)
+    holding = series["soil_force [N]"].where(series["stage"] == "dwell")
     figure, axes = _figure(width=8.0)
-    axes.plot(series["time [s]"], series["soil_force [N]"], color="tab:red", lw=1,
-              label="reaction holding the wheel (dwell), 0 in flight")
-    sinking = series["stage"] == "sinkage"
-    axes.plot(series["time [s]"].where(sinking), series["soil_force [N]"].where(sinking),
-              color="tab:red", lw=2.5, label="sinkage stage")
+    axes.plot(series["time [s]"], normal, color="tab:red", lw=1.6,
+              label="normal force of the soil (0 in dwell and flight, as in the paper)")
+    axes.plot(series["time [s]"], holding, color="0.45", lw=0.9, ls=":",
+              label="reaction holding the wheel at rest in dwell (not the paper's curve)")
     axes.set(xlabel="time t [s]", ylabel="soil force F [N]",
-             title=f"Fig. {number}: soil force on the wheel, {case} soil")
-    axes.legend()
+             title=f"Fig. {number}: normal force on the wheel, {case} soil")
+    axes.legend(fontsize=8)
     axes.grid(alpha=0.3)
-    return figure, series[["time [s]", "soil_force [N]", "stage", "fall"]]
+    data = series[["time [s]", "stage", "fall"]].assign(
+        **{"normal_force [N]": normal, "holding_reaction [N]": holding})
+    return figure, data
 
 
 def force_sinkage(result, number: int, case: str):
-    """Figs. 14-15: soil force against sinkage while sinking, the work (area) shaded."""
+    """Figs. 14-15: soil force against sinkage while sinking, the work (area) shaded.
+
+    Each fall's area is filled in its line's colour, opaque and lightened, drawn from the
+    largest area to the smallest so that every visible patch has exactly one fall's colour."""
     series = result.timeseries
     sinking = series[series["stage"] == "sinkage"]
     figure, axes = _figure()
-    for fall, group in sinking.groupby("fall"):
-        s, f = group["sinkage [m]"] * 1e3, group["soil_force [N]"]
-        line, = axes.plot(s, f, label=f"fall {fall}")
-        axes.fill_between(s, f, alpha=0.15, color=line.get_color())
+    groups = list(sinking.groupby("fall"))
+    colours = {}
+    for index, (fall, group) in enumerate(groups):
+        colours[fall] = f"C{index % 10}"
+        axes.plot(group["sinkage [m]"] * 1e3, group["soil_force [N]"], color=colours[fall],
+                  label=f"fall {fall}", zorder=3)
+    by_area = sorted(groups, key=lambda item: -item[1]["sinkage [m]"].max())
+    for fall, group in by_area:
+        fill = tuple(0.35 * np.array(to_rgb(colours[fall])) + 0.65)  # mixed with white
+        axes.fill_between(group["sinkage [m]"] * 1e3, group["soil_force [N]"], color=fill,
+                          zorder=1, lw=0)
     axes.set(xlabel="sinkage s [mm]", ylabel="soil force F [N]",
              title=f"Fig. {number}: force against sinkage, {case} soil (area = work)")
     axes.legend(fontsize=8)
