@@ -89,7 +89,15 @@ class WarningLog:
         return result
 
     def of(self, *labels) -> list[str]:
-        return [f"{label}: {m}" for label in labels for m in self.entries.get(label, [])]
+        """The warnings of the runs `labels`, each once, followed by the runs that raised it."""
+        raised: dict[str, list[str]] = {}
+        for label in labels:
+            for message in self.entries.get(label, []):
+                raised.setdefault(message, []).append(label)
+        return [f"{message} (runs: {', '.join(runs)})" for message, runs in raised.items()]
+
+    def starting(self, prefix) -> list[str]:
+        return self.of(*[label for label in self.entries if label.startswith(prefix)])
 
 
 def with_options(scenario: Scenario, **options) -> Scenario:
@@ -237,7 +245,8 @@ def energy_pattern(scenario, runs) -> Claim:
         "mean change of soil work between successive falls after the second, relative to fall "
         f"1: {mean['constant']:.1%} (constant), {mean['changing']:.1%} (changing)",
         bool(mean["changing"] < mean["constant"]),
-        "the changing case's later changes smaller on average than the constant case's", numbers=mean)
+        "the changing case's later changes smaller on average than the constant case's",
+        numbers=mean)
 
 
 def triangle_work(scenario, runs) -> Claim:

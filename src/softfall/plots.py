@@ -332,3 +332,28 @@ def sensitivity_heatmap(grid: pd.DataFrame, value: str, title: str):
     figure.colorbar(image, ax=panels[0].tolist(), label="[%]")
     figure.suptitle(title)
     return figure, grid
+
+
+def scm_depth(traces: dict):
+    """The wheel's depth against time, Chrono SCM beside softfall, one panel per SCM run.
+
+    `traces` maps a run to ``{"description": str, model: (time [s], depth [m]), ...}``, SCM's
+    trace under ``"Chrono SCM"``."""
+    figure, panels = _figure(width=10.0, height=4.2, ncols=len(traces), squeeze=False)
+    rows = []
+    for axes, (run, models) in zip(panels[0], traces.items(), strict=True):
+        for index, (model, trace) in enumerate((k, v) for k, v in models.items()
+                                               if k != "description"):
+            time, depth = trace
+            style = (dict(color="0.55", lw=4, alpha=0.7) if model == "Chrono SCM"
+                     else dict(color=f"C{index}", lw=1.3, ls="-" if index == 1 else "--"))
+            axes.plot(time, depth * 1e3, label=model, **style)
+            rows += [{"run": run, "model": model, "time [s]": t, "depth [m]": d}
+                     for t, d in zip(time, depth, strict=True)]
+        axes.invert_yaxis()
+        axes.set(xlabel="time t [s]", ylabel="wheel's depth below the surface [mm]",
+                 title=f"{run}: {models['description']}")
+        axes.grid(alpha=0.3)
+        axes.legend(fontsize=8)
+    figure.suptitle("Validation: the wheel's depth, Chrono SCM and softfall")
+    return figure, pd.DataFrame(rows)

@@ -25,10 +25,10 @@ SCM_END = 2.0  # [s]
 STIFF_LINK = 1.0e8  # [N/m]
 SCM_RUNS = {
     "A1": ("A1_2mass_g9.81_K4e7.csv", Rover(40.0, 10.0, 2.0e4, 200.0),
-           "quarter rover, 40 kg on k_s = 2e4 N/m, c_s = 200 N s/m, 10 kg wheel"),
+           "quarter rover, 40 kg above a 10 kg wheel"),
     "B1": ("B1_1mass_g9.81_K4e7.csv",
            Rover(25.0, 25.0, STIFF_LINK, 2.0 * math.sqrt(STIFF_LINK * 12.5)),
-           "the 50 kg wheel alone (here two halves on a stiff link)"),
+           "the 50 kg wheel alone"),
 }
 #: SCM's soil: dry sand (Wong), its elastic unloading stiffness K as Wong's k_0 with k_uA = 0.
 SCM_SOIL = Soil(name="scm-dry-sand", n=1.1, k_c=990.0, k_phi=1.5284e6, cohesion=0.0,
