@@ -8,3 +8,21 @@ from helpers import EXAMPLES
 @pytest.fixture
 def paper():
     return load_scenario(EXAMPLES / "paper.toml")
+
+
+REDUCED = (EXAMPLES / "paper.toml").read_text().replace(
+    '"t_end [s]" = 3.0', '"t_end [s]" = 1.2').replace("max_falls = 8", "max_falls = 4")
+
+
+@pytest.fixture(scope="session")
+def built_report(tmp_path_factory):
+    """The paper report of a reduced paper scenario (4 falls, one grid cell), built once."""
+    from softfall.report import build_report
+
+    folder = tmp_path_factory.mktemp("report")
+    scenario = folder / "reduced.toml"
+    scenario.write_text(REDUCED)
+    seen = []
+    html = build_report(scenario, folder / "out", heights=(0.15,), gravities=(9.81,),
+                        progress=lambda what, done: seen.append(done))
+    return html, seen

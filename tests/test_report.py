@@ -1,43 +1,38 @@
-"""The paper report: builds on a reduced scenario, valid images, claims tied to the inputs."""
+"""The paper report: builds on a reduced scenario, all fifteen figures, valid images, warnings
+shown, claims whose tests can tell holds from does-not-hold."""
 
 import re
 import xml.etree.ElementTree as ElementTree
 from dataclasses import replace
+from types import SimpleNamespace
 
 import matplotlib.image
+import numpy as np
+import pandas as pd
 import pytest
 
-from softfall import load_scenario
-from softfall.report import build_report, check_claims, simulate_quietly, with_options
+from softfall import claims
+from softfall.claims import WarningLog, check_claims, run_cases, with_options
+from softfall.report_text import per_fall_table, rest_times
 
-from helpers import EXAMPLES, modified
+from helpers import modified
 
-REDUCED = (EXAMPLES / "paper.toml").read_text().replace(
-    '"t_end [s]" = 3.0', '"t_end [s]" = 1.2').replace("max_falls = 8", "max_falls = 4")
-
-
-@pytest.fixture(scope="module")
-def report(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("report")
-    scenario = folder / "reduced.toml"
-    scenario.write_text(REDUCED)
-    seen = []
-    html = build_report(scenario, folder / "out", heights=(0.15,), gravities=(9.81,),
-                        progress=lambda what, done: seen.append(done))
-    return html, seen
+PAPER_FIGURES = {
+    "fig01_pressure_sinkage", "fig02_repetitive_loading", "fig03_unloading_stiffness",
+    "fig04_loading_cycle", "fig05_soil_over_passes", "fig06_density_law",
+    "fig07_wheel_free_body", "fig08_k_z", "fig09_quarter_rover", "fig10_displacements",
+    "fig11_displacements", "fig12_force_time", "fig13_force_time", "fig14_force_sinkage",
+    "fig15_force_sinkage"}
+OTHER_FIGURES = {"beyond_force_laws", "beyond_memories", "beyond_sensitivity",
+                 "validation_scm_depth"}
 
 
-def test_every_figure_is_a_valid_image(report):
-    html, _ = report
+def test_all_fifteen_figures_and_every_image_is_valid(built_report):
+    html, _ = built_report
     figures = html.parent / "figures"
-    stems = {p.stem for p in figures.glob("*.png")}
-    expected = {"fig01_pressure_sinkage", "fig03_unloading_stiffness", "fig04_loading_cycle",
-                "fig06_density_law", "fig08_k_z", "fig10_displacements", "fig11_displacements",
-                "fig12_force_time", "fig13_force_time", "fig14_force_sinkage",
-                "fig15_force_sinkage", "beyond_force_laws", "beyond_memories",
-                "beyond_sensitivity"}
-    assert stems == expected
-    for stem in expected:
+    assert {p.stem for p in figures.glob("*.png")} == PAPER_FIGURES | OTHER_FIGURES
+    assert {int(s[3:5]) for s in PAPER_FIGURES} == set(range(1, 16))
+    for stem in PAPER_FIGURES | OTHER_FIGURES:
         png = figures / f"{stem}.png"
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         height, width, _ = matplotlib.image.imread(png).shape
@@ -46,48 +41,142 @@ def test_every_figure_is_a_valid_image(report):
         assert (figures / f"{stem}.csv").stat().st_size > 0
 
 
-def test_html_is_self_contained(report):
-    html, _ = report
+def test_html_is_self_contained_and_markdown_has_no_nan(built_report):
+    html, _ = built_report
     text = html.read_text()
-    assert "<img" in text and text.count("data:image/png;base64,") == 14
+    assert text.count("data:image/png;base64,") == len(PAPER_FIGURES | OTHER_FIGURES)
     assert not re.search(r"https?://|<link|<script", text)
     for source in re.findall(r"src='([^']*)'", text):
         assert source.startswith("data:")
+    assert "name='viewport'" in text and "<nav>" in text and "sha256" in text
+    assert re.search(r"<td class='holds'>holds", text) and re.search(
+        r"<td class='not'>does not hold", text)
     markdown = (html.parent / "report.md").read_text()
-    assert "Claims" in markdown and "figures/fig01_pressure_sinkage.png" in markdown
+    assert not re.search(r"\bnan\b", markdown, re.IGNORECASE)
+    assert "figures/fig07_wheel_free_body.png" in markdown and "## Validation" in markdown
 
 
-def test_progress_reaches_the_end(report):
-    _, seen = report
+def test_density_warning_is_shown_at_the_top_and_beside_fig_8(built_report):
+    # The reduced paper case reaches 1767 kg/m^3 at fall 4 (inside 1500-1800): no fall is
+    # extrapolated in it, but the warning machinery must show what the runs raised: the
+    # n = 1/2 run passes a 45 degree contact angle.
+    html, _ = built_report
+    text = html.read_text()
+    top = text.split("All warnings raised while making this report")[1].split("<h2 id=")[0]
+    assert "contact half-angle passes 45 deg" in top
+
+
+def test_density_warnings_name_the_extrapolated_falls(paper):
+    from softfall.report_text import density_warnings
+
+    log = WarningLog()
+    changing = log.simulate(paper, "changing")
+    messages = density_warnings(changing, "changing")
+    # Eqs. (11-12): density 1600 (1 + 0.0348 n_p): falls 5 and 6 at 1822.7 and 1878.4 kg/m^3
+    assert len(messages) == 1 and "fall 5 at 1822.7" in messages[0]
+    assert "fall 6 at 1878.4" in messages[0] and "fall 4" not in messages[0]
+    assert any("extrapolation" in m for m in log.of("changing"))
+
+
+def test_progress_reaches_the_end(built_report):
+    _, seen = built_report
     assert seen == sorted(seen) and seen[-1] == pytest.approx(1.0)
 
 
-def test_report_refuses_to_overwrite(report):
+def test_report_refuses_to_overwrite(built_report):
     from softfall.errors import SoftfallInputError
+    from softfall.report import build_report
 
-    html, _ = report
+    html, _ = built_report
     with pytest.raises(SoftfallInputError, match="--force"):
         build_report(html.parent.parent / "reduced.toml", html.parent, heights=(0.15,),
                      gravities=(9.81,))
 
 
-def _claims(scenario):
-    changing = simulate_quietly(scenario)
-    constant = simulate_quietly(with_options(scenario, soil_change="none"))
-    linear = simulate_quietly(replace(scenario, soil=replace(scenario.soil, n=0.5)))
-    return check_claims(scenario, constant, changing, linear)
+def test_time_at_rest_sums_the_stops_and_point_2_is_the_deepest(paper):
+    result = WarningLog().simulate(paper, "changing")
+    first = result.falls.iloc[0]
+    series = result.timeseries[result.timeseries["fall"] == 1]
+    # Independent of rest_times: integrate dt over the samples in dwell. The series samples
+    # every stage boundary, so the sum over intervals that start in dwell is exact.
+    time = series["time [s]"].to_numpy()
+    in_dwell = (series["stage"] == "dwell").to_numpy()[:-1]
+    by_intervals = float(np.sum(np.diff(time)[in_dwell]))
+    rest = rest_times(result).set_index("fall")
+    assert rest.loc[1, "rest [s]"] == pytest.approx(by_intervals, rel=1e-12)
+    assert rest.loc[1, "stops"] == 2  # a brief stop, then sinking again to point 2
+    assert rest.loc[1, "rest [s]"] < first["dwell_time [s]"]
+    table = per_fall_table({"changing": result}).iloc[0]
+    assert table["2 max sinkage [s]"] == first["sinkage_max_time [s]"]
+    assert table["max sinkage [mm]"] == pytest.approx(1e3 * series["sinkage [m]"].max())
 
 
-def test_every_claim_carries_numbers_that_move_with_the_inputs(tmp_path):
-    path = tmp_path / "reduced.toml"
-    path.write_text(REDUCED)
-    base = load_scenario(path)
+def _falls(**columns):
+    """A stand-in result holding only a per-fall table (the claims read no more)."""
+    return SimpleNamespace(falls=pd.DataFrame(columns))
+
+
+@pytest.mark.parametrize("sinkage, holds", [
+    ([40e-3, 30e-3, 28e-3, 27e-3], True),   # later changes 20 % and 10 % of the first
+    ([40e-3, 30e-3, 24.2e-3, 21e-3], False),  # the paper case's shape: 58 % of the first
+    ([40e-3, 35e-3, 25e-3, 24e-3], False),  # the largest change is the second
+])
+def test_major_change_first_follows_its_threshold(sinkage, holds):
+    runs = SimpleNamespace(changing=_falls(**{"sinkage_max [m]": sinkage}),
+                           constant=_falls(**{"sinkage_max [m]": sinkage}))
+    assert claims.major_change_first(None, runs).holds is holds
+
+
+@pytest.mark.parametrize("touch, deepest, holds", [
+    ([0.0, 0.5, 1.0], [0.04, 0.54, 1.04], True),  # 8 % of the time between touches
+    ([0.0, 0.5, 1.0], [0.06, 0.54, 1.04], False),  # fall 1: 12 %
+])
+def test_impulse_like_follows_its_threshold(touch, deepest, holds):
+    runs = SimpleNamespace(changing=_falls(**{"touch_time [s]": touch,
+                                              "sinkage_max_time [s]": deepest}))
+    assert claims.impulse_like(None, runs).holds is holds
+
+
+def test_paper_case_verdicts_and_the_grid(paper):
+    log = WarningLog()
+    verdicts = {c.key: c for c in check_claims(paper, run_cases(paper, log))}
+    # Claim 3 of the issue: 2->3 change 7.71 mm, 58 % of the first 13.27 mm (measured); "small"
+    # is at most 25 %: does not hold, while the old test (largest change first) passed.
+    assert not verdicts["major_change_first"].holds
+    assert verdicts["major_change_first"].numbers["largest_later"] == pytest.approx(0.58, abs=0.01)
+    assert verdicts["k_z_rises_rapidly"].holds  # +44 % per fall against +3.5 % of density
+    assert verdicts["soft_vs_hard"].holds
+    assert not verdicts["triangle_work"].holds  # 25 % at n = 1, against a 10 % threshold
+    assert verdicts["triangle_work"].numbers["error"] == pytest.approx(0.25, rel=1e-8)
+    by_construction = {k for k, c in verdicts.items() if c.basis.startswith("by construction")}
+    assert by_construction == {"k_z_constant", "first_work_same", "linear_spring", "slip_terms"}
+    grid = claims.claims_over_grid(paper, (0.15,), (9.81,), log, lambda: None)
+    assert list(grid["soil change"]) == ["density-law", "reece"]
+    # Under 'reece' k_z grows exactly as the unit weight (Table 3): not faster, so not "rapid"
+    assert grid.set_index("soil change").loc["reece", "k_z_rises_rapidly"] == False  # noqa: E712
+
+
+def test_negligible_and_triangle_can_hold(paper):
+    # The same tests say "holds" where the inputs make it so: a soil that barely compacts
+    # (k_3 = 0.001: 0.1 % per fall under 'reece') and a triangle at n = 0.6, whose power-law
+    # error is (0.6 + 1.5)/2 - 1 = 5 %, inside the 10 % threshold.
+    soil = replace(paper.soil, multipass_k3=0.001, n=0.6)
+    scenario = with_options(modified(paper, soil=soil), soil_change="reece")
+    verdicts = {c.key: c for c in check_claims(scenario, run_cases(scenario, WarningLog()))}
+    assert verdicts["negligible"].holds
+    assert verdicts["triangle_work"].holds
+    assert verdicts["triangle_work"].numbers["error"] == pytest.approx(0.05, rel=1e-8)
+
+
+def test_every_claim_carries_numbers_that_move_with_the_inputs(paper):
+    base = modified(paper, run=replace(paper.run, t_end=1.2, max_falls=4))
     other = modified(base, drop_height=0.1,
                      soil=replace(base.soil, n=0.9, multipass_k2=0.2, k_phi=base.soil.k_phi * 1.1))
-    before, after = _claims(base), _claims(other)
+    before = check_claims(base, run_cases(base, WarningLog()))
+    after = check_claims(other, run_cases(other, WarningLog()))
     assert [c.claim for c in before] == [c.claim for c in after]
     for first, second in zip(before, after, strict=True):
         assert first.numbers, first.claim
         assert any(first.numbers[key] != second.numbers[key] for key in first.numbers), (
             first.claim)
-        assert first.verdict.split(":")[0].split(" ")[0] in ("holds", "does", "depends")
+

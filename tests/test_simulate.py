@@ -1,18 +1,16 @@
 """Both engines against closed forms, conservation and the model's rules."""
 
-import math
 import warnings
 from functools import partial
 
 import numpy as np
 import pytest
-from scipy.linalg import expm
-from scipy.optimize import brentq
 
 import softfall
 from softfall import Options, Rover, Run, Scenario, Soil, Wheel, get_soil
 from softfall.errors import ContactAngleWarning, SinkageBeyondRadiusError, SoftfallInputError
 from softfall.simulate import ENGINES
+from softfall.validation import linear_soil_first_stop
 
 from helpers import EXAMPLES, modified
 
@@ -34,32 +32,19 @@ def _scenario(soil=LINEAR_SOIL, **options):
 
 def test_linear_soil_first_sinkage_matches_matrix_exponential(simulate):
     # n = 1/2 makes Eq. (24) a linear spring F = k_z s: stage 1 is a linear ODE with the closed
-    # form x(t) = expm(M t) [x0; 1], M the augmented system matrix of Eq. (27).
+    # form x(t) = expm(M t) [x0; 1], M the augmented system matrix of Eq. (27)
+    # (softfall.validation.linear_soil_first_stop, which the report's validation chapter shows).
     scenario = _scenario()
     result = simulate(scenario)
-    k_z = result.falls["k_z [N/m^(n+1/2)]"].iloc[0]
-    m_s, m_us, k_s, c_s, g = 40.0, 5.0, 4.0e4, 100.0, 9.81
-    a = np.array([[0, 0, 1, 0, 0], [0, 0, 0, 1, 0],
-                  [-k_s / m_s, k_s / m_s, -c_s / m_s, c_s / m_s, g],
-                  [k_s / m_us, -(k_s + k_z) / m_us, c_s / m_us, -c_s / m_us, g],
-                  [0, 0, 0, 0, 0]])
-    v0 = math.sqrt(2 * g * 0.15)
-    x0 = np.array([0, 0, v0, v0, 1.0])
-
-    def state(t):
-        return expm(a * t) @ x0
-
-    grid = np.arange(1, 5000) * 1e-4  # first sign change of v_us on a 0.1 ms grid, then brentq
-    first_negative = next(t for t in grid if state(t)[3] < 0)
-    t_max = brentq(lambda t: state(t)[3], first_negative - 1e-4, first_negative, xtol=1e-15)
+    t_max, state = linear_soil_first_stop(scenario, result.falls["k_z [N/m^(n+1/2)]"].iloc[0])
     # The light wheel stops first (stage 1 ends, dwell starts), then the sprung mass pushes it
     # deeper later in the same fall; the closed form holds up to that first stop.
     first = result.falls.iloc[0]
     assert first["dwell_start [s]"] == pytest.approx(t_max, rel=1e-8)
     series = result.timeseries
     first_dwell = series[series["stage"] == "dwell"].iloc[0]
-    assert first_dwell["sinkage [m]"] == pytest.approx(state(t_max)[1], rel=1e-8)
-    assert first_dwell["z_s [m]"] == pytest.approx(state(t_max)[0], rel=1e-8)
+    assert first_dwell["sinkage [m]"] == pytest.approx(state[1], rel=1e-8)
+    assert first_dwell["z_s [m]"] == pytest.approx(state[0], rel=1e-8)
 
 
 def test_eq_32_is_exact_for_the_linear_soil(simulate):
