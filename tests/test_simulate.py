@@ -59,7 +59,7 @@ def test_work_ratio_is_2_over_n_plus_3_half(n, simulate):
     soil = Soil(name="s", n=n, k_c=1e4, k_phi=1e7 * 0.05 ** (1.1 - n), cohesion=1e3)
     result = simulate(_scenario(soil))
     ratios = result.falls["work_exact_over_triangle [-]"].dropna()
-    # exact work k_z s^(n+3/2)/(n+3/2) against F_max s_max/2 (MODEL.md); tolerance: rtol 1e-10
+    # exact work k_z s^(n+3/2)/(n+3/2) against F_max s_max/2 (docs/model.md); tolerance: rtol 1e-10
     assert len(ratios) >= 2
     assert np.allclose(ratios, 2 / (n + 1.5), rtol=1e-8)
     falls = result.falls.dropna(subset=["liftoff_time [s]"])
@@ -68,8 +68,8 @@ def test_work_ratio_is_2_over_n_plus_3_half(n, simulate):
 
 
 def test_rest_sinkage_approaches_static_sinkage_from_above_when_loaded_slowly(simulate):
-    # Rigid-plastic soil (MODEL.md) holds the wheel wherever its sinkage stage ended, so the rest
-    # sinkage s satisfies F(s) >= W = (m_s + m_us) g, i.e. s >= (W/k_z)^(1/(n+1/2)), with
+    # Rigid-plastic soil (docs/model.md) holds the wheel wherever its sinkage stage ended, so the
+    # rest sinkage s satisfies F(s) >= W = (m_s + m_us) g, i.e. s >= (W/k_z)^(1/(n+1/2)), with
     # equality only in the quasi-static limit. A light wheel under an overdamped suspension,
     # dropped from zero height, loads the soil slowly: the excess over the static sinkage is
     # then a few percent (it falls as 1/zeta^2: 5.8 %, 1.8 %, 0.5 % for c_s = 300, 600, 1200

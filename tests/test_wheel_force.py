@@ -84,7 +84,7 @@ def test_bekker_arc_small_sinkage_closed_form():
     closed = bekker_arc_small_angle_factor(soil.n) * math.sqrt(0.2) * (
         soil.k_c + 0.15 * soil.k_phi) * z ** (soil.n + 0.5)
     assert normal_force_bekker_arc(z, contact) == pytest.approx(closed, rel=1e-5)
-    # MODEL.md: at n = 1.1 the arc law is 1.28 times the paper's force
+    # docs/model.md: at n = 1.1 the arc law is 1.28 times the paper's force
     assert bekker_arc_small_angle_factor(1.1) / TRIANGLE_FACTOR == pytest.approx(1.28, abs=0.005)
 
 

@@ -10,7 +10,8 @@ class SoftfallInputError(ValueError):
 
 
 class SinkageBeyondRadiusError(SoftfallInputError):
-    """The wheel sank deeper than its radius, where no force law of the model holds (MODEL.md)."""
+    """The wheel sank deeper than its radius, where no force law of the model holds
+    (docs/model.md)."""
 
 
 class ContactAngleWarning(UserWarning):

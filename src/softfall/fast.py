@@ -478,7 +478,7 @@ def _root(mode, lo, hi, g_lo, g_hi, y0, h, rcont, p, kind, level, x_eq, rest, pr
 
 @njit(**COMPILED, inline="always")
 def _sample(t, y, force, sinkage, stage, fall, impact, p, e0, audit, samples, n_samples):
-    """Audit the energy at one sample (MODEL.md) and record it if there is room.
+    """Audit the energy at one sample (docs/model.md) and record it if there is room.
 
     `audit` holds the largest deviation from the energy at first contact and the largest term.
     Returns the number of samples recorded.

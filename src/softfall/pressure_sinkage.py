@@ -2,9 +2,10 @@
 
 Pure functions of arrays or scalars, SI units throughout: sinkage ``z`` [m], plate width (smaller
 dimension) ``b`` [m], pressure [Pa]. Bekker moduli ``k_c`` [N/m^(n+1)], ``k_phi`` [N/m^(n+2)];
-cohesion ``c`` [Pa]; unit weight ``gamma`` [N/m^3] (weight, not mass, density: MODEL.md).
+cohesion ``c`` [Pa]; unit weight ``gamma`` [N/m^3] (weight, not mass, density: docs/model.md).
 
-Reference: the paper in ``shared/seed``; Bekker, *Off-the-road locomotion* (1960); Reece,
+Reference: the paper, *Analysis of the effect of soft soil's parameters change on planetary
+vehicles' dynamic response* (docs/model.md); Bekker, *Off-the-road locomotion* (1960); Reece,
 Proc. Inst. Mech. Eng. 179 (1964); Upadhyaya et al., Trans. ASAE 36 (1993); Meirion-Griffith &
 Spenko, J. Terramechanics 48 (2011); Wong, *Theory of Ground Vehicles* (2008).
 """

@@ -17,7 +17,7 @@ import pandas as pd
 from .errors import SoftfallInputError
 from .units import split_key
 
-#: Stage codes of the engines and their names in the time series (MODEL.md, the three stages,
+#: Stage codes of the engines and their names in the time series (docs/model.md, the three stages,
 #: and Wong's elastic line).
 STAGES = {1: "sinkage", 2: "dwell", 3: "pull-out", 4: "elastic"}
 
@@ -57,10 +57,10 @@ class SimulationResult:
     Attributes
     ----------
     falls : one row per fall (see :data:`FALL_COLUMNS`); sinkages are counted as the soil
-        memory counts them (MODEL.md), ``rut_depth`` from the original surface
+        memory counts them (docs/model.md), ``rut_depth`` from the original surface
     timeseries : time, displacements and velocities of both masses, soil force (the reaction
         holding the wheel during dwell), sinkage (0 in flight), stage and fall number
-    energy : the energy audit at every sample (MODEL.md, "Work and energy")
+    energy : the energy audit at every sample (docs/model.md, "Work and energy")
     termination : ``"t_end"``, ``"max_falls"`` or ``"rest"``
     energy_residual : largest ``|E(t) - E(0)|`` over the run relative to the largest term
     """
@@ -144,7 +144,7 @@ def write_atomically(target: Path, write) -> None:
 
 
 def energy_audit(scenario, series: pd.DataFrame, impact_loss) -> tuple[pd.DataFrame, float]:
-    """Energy terms at every sample and the audit's relative residual (MODEL.md).
+    """Energy terms at every sample and the audit's relative residual (docs/model.md).
 
     kinetic + spring + gravity + soil work + damper work + impact loss = energy at first
     contact; gravity potential is ``-g (m_s z_s + m_us z_us)`` (z down). The residual is the

@@ -18,7 +18,7 @@ from .wheel_force import FORCE_LAWS
 #: Gravity presets [m/s^2].
 GRAVITY = {"earth": 9.81, "mars": 3.71, "moon": 1.62}
 
-#: What the soil remembers between falls (MODEL.md): name -> meaning.
+#: What the soil remembers between falls (docs/model.md): name -> meaning.
 MEMORIES = {
     "reset": "each fall sinks afresh from the rut left by the last (the paper); digs deeper "
     "at every fall",
@@ -50,7 +50,7 @@ class Wheel:
 
 @dataclass(frozen=True)
 class Options:
-    """Model choices, by name (MODEL.md)."""
+    """Model choices, by name (docs/model.md)."""
 
     force_law: str = "triangular"
     memory: str = "reset"

@@ -1,6 +1,6 @@
 """The reference engine: the quarter rover of Eqs. (25-27) falling again and again on soft soil.
 
-Readable rather than fast: each stage of a fall (MODEL.md, "the three stages") is integrated by
+Readable rather than fast: each stage of a fall (docs/model.md, "the three stages") is integrated by
 scipy's ``solve_ivp`` (DOP853) with its own right-hand side, and every stage boundary is a
 terminal event located by root finding on the dense output. Steps are bounded by a twentieth of
 the shortest natural period, so that an event function that crosses zero twice (a short hop) is
@@ -136,7 +136,7 @@ class _ReferenceRun:
 
     def virgin_force(self, depth):
         """Soil force [N] on the virgin curve at `depth` of the wheel below the surface the
-        memory counts from (the law of MODEL.md with this fall's soil)."""
+        memory counts from (the law of docs/model.md with this fall's soil)."""
         return self.law(np.maximum(depth - self.surface, 0.0), self.fall_soil.contact)
 
     def _set_elastic_line(self, z_a):
@@ -506,7 +506,7 @@ def simulate(scenario: Scenario, engine: str = "fast") -> SimulationResult:
     """Simulate repeated falls of the scenario's quarter rover on its soil.
 
     Ends at ``scenario.run.t_end``, after ``max_falls`` falls, or when the rover has come to
-    rest (MODEL.md); ``result.termination`` says which. `engine` is ``"fast"``
+    rest (docs/model.md); ``result.termination`` says which. `engine` is ``"fast"``
     (:mod:`softfall.fast`: compiled, closed-form flight and dwell) or ``"reference"`` (this
     module: scipy, readable, the check); both return the same result object.
     """

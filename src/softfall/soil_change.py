@@ -35,7 +35,7 @@ def multipass_factor(previous_passes, slip=0.0, k_1=0.1178, k_2=0.1672, k_3=0.03
 
     ``previous_passes`` is ``n_p`` (falls before this one on the spot), ``slip`` is ``i_p``, the
     slip at the previous pass [-]. The untouched soil (``n_p = 0``) is ``X_o`` whatever the slip
-    (MODEL.md): the slip term acts only once there was a previous pass. With ``slip = 0`` this
+    (docs/model.md): the slip term acts only once there was a previous pass. With ``slip = 0`` this
     is Eqs. (11-12), ``1 + k_3 n_p`` (Table 3). Defaults are Table 2's ``k_1, k_2, k_3``.
     """
     previous_passes = np.asarray(previous_passes, dtype=float)
@@ -82,7 +82,7 @@ def density_law_moduli(density, n, *, warn=True):
 
 
 
-#: Ways for the soil of a fall to get its stiffness (MODEL.md): name -> meaning.
+#: Ways for the soil of a fall to get its stiffness (docs/model.md): name -> meaning.
 STIFFNESS_UPDATES = {
     "none": "constant soil: every fall meets the parameters of the untouched soil",
     "density-law": "density and cohesion by Eqs. (9-12), k_c and k_phi by Eqs. (13-14, 31), "

@@ -35,7 +35,7 @@ UNITS: dict[str, dict[str, float]] = {
     "density": {"kg/m^3": 1.0, "g/cm^3": 1e3},
     "angle": {"deg": 1.0},
     "dimensionless": {"-": 1.0},
-    # Bekker moduli (MODEL.md): k_c in N/m^(n+1), k_phi in N/m^(n+2).
+    # Bekker moduli (docs/model.md): k_c in N/m^(n+1), k_phi in N/m^(n+2).
     "k_c": {"N/m^(n+1)": 1.0, "kN/m^(n+1)": 1e3},
     "k_phi": {"N/m^(n+2)": 1.0, "kN/m^(n+2)": 1e3},
     # Wong's unloading moduli (Eq. 8): k_A = k_0 + k_uA z_A is a pressure per length.

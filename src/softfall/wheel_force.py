@@ -1,6 +1,6 @@
 """Normal force of soft soil on a rigid wheel sinking without rolling (the paper's Eqs. 15-24).
 
-Three force laws, picked by name from :data:`FORCE_LAWS` (MODEL.md):
+Three force laws, picked by name from :data:`FORCE_LAWS` (docs/model.md):
 
 ``triangular`` (default, the paper's Eq. 24)
     ``F = k_z s^(n+1/2)`` with ``k_z = G (c k'_c + gamma b k'_phi)`` (Eqs. 22-23).
@@ -26,7 +26,8 @@ from .errors import SinkageBeyondRadiusError
 
 #: Eq. (19)'s factor in ``theta_1 = f sqrt(z/r)``. Note that ``2/f = 1.4`` while the fitted slope
 #: 0.98 of Eq. (17)'s bracket gives ``0.98 sqrt(2) = 1.386``, and the exact small-angle limit of
-#: Eq. (17) is ``sqrt(2) = 1.414``: ``f`` is 1.0 % above that limit (MODEL.md, reported not hidden).
+#: Eq. (17) is ``sqrt(2) = 1.414``: ``f`` is 1.0 % above that limit (docs/model.md:
+#: reported, not hidden).
 TRIANGLE_FACTOR = 1.4286
 
 #: Contact half-angle up to which the triangular stress distribution is taken to hold [rad].
@@ -89,7 +90,8 @@ def beyond_radius(sinkage, radius) -> SinkageBeyondRadiusError:
     """The clear error for a sinkage [m] that reached the wheel's radius [m]."""
     return SinkageBeyondRadiusError(
         f"sinkage {sinkage:.6g} m reaches or exceeds the wheel radius {radius:.6g} m: no force law "
-        "of the model holds there (MODEL.md); use a larger wheel, a stiffer soil or a lower drop")
+        "of the model holds there (docs/model.md); use a larger wheel, a stiffer soil or a lower "
+        "drop")
 
 
 def _check_within_radius(sinkage, radius):
@@ -124,7 +126,7 @@ def jacobi_rule(n: float, nodes: int):
 
 
 def normal_force_bekker_arc(sinkage, contact: Contact, nodes: int = ARC_QUADRATURE_NODES):
-    r"""Bekker's pressure integrated over the symmetric contact arc [N] (MODEL.md, law 3).
+    r"""Bekker's pressure integrated over the symmetric contact arc [N] (docs/model.md, law 3).
 
     .. math:: F = 2 b r \int_0^{\theta_1} K \left[r(\cos\theta - \cos\theta_1)\right]^n
               \cos\theta \, d\theta
@@ -158,7 +160,7 @@ def bekker_arc_small_angle_factor(n):
     return 2.0**1.5 * c_n
 
 
-#: Force laws by name (MODEL.md). Each takes ``(sinkage [m], Contact)`` and returns force [N].
+#: Force laws by name (docs/model.md). Each takes ``(sinkage [m], Contact)`` and returns force [N].
 FORCE_LAWS = {
     "triangular": normal_force_triangular,
     "triangular-exact": normal_force_triangular_exact,
@@ -171,7 +173,7 @@ TRIANGULAR_LAWS = ("triangular", "triangular-exact")
 
 @dataclass(frozen=True)
 class UnloadingLine:
-    """Wong's unloading and reloading line on the wheel (Eqs. 7-8; MODEL.md, memory ``wong``).
+    """Wong's unloading and reloading line on the wheel (Eqs. 7-8; docs/model.md, memory ``wong``).
 
     ``F = max(0, F_A - slope (z_A - z))`` for sinkage ``z <= z_A`` [m]; ``depth`` is ``z_A``
     [m], ``force`` is ``F_A`` [N], ``slope`` [N/m].
@@ -193,13 +195,13 @@ class UnloadingLine:
 def wong_unloading_line(law, contact: Contact, z_a: float, k_0: float, k_ua: float):
     """The wheel's unloading line from ``z_A`` and whether its slope had to be raised.
 
-    MODEL.md: ``F = F_A max(0, 1 - k_A (z_A - z)/p_A)`` with ``k_A = k_0 + k_uA z_A`` (Eq. 8)
+    docs/model.md: ``F = F_A max(0, 1 - k_A (z_A - z)/p_A)`` with ``k_A = k_0 + k_uA z_A`` (Eq. 8)
     and ``p_A`` the bottom pressure at ``z_A``: a line of slope ``F_A k_A / p_A``, zero at
     ``z_r = z_A - p_A/k_A``. Where that slope is below both the secant ``F_A/z_A`` and the
     tangent ``dF/dz`` of the virgin curve at ``z_A``, the line would leave the soil above its
     original surface or run above the virgin curve, and the soil would give back more energy than
     it took (small ``z_A`` with ``n < 1`` always does). There the slope is raised to the larger
-    of the two, the least that keeps the line under the virgin curve; MODEL.md is silent on it.
+    of the two, the least that keeps the line under the virgin curve; docs/model.md is silent on it.
     """
     force_a = float(law(z_a, contact))
     pressure_a = contact.pressure_coefficient * z_a**contact.n
