@@ -242,7 +242,11 @@ def _validation_section(study, checks) -> Section:
     worst = float(np.max(np.abs(matching["relative difference"])))
     a1 = agreement[agreement["run"] == "A1"]
     a1_worst = float(np.max(np.abs(a1["relative difference"])))
-    scm = checks["scm"].copy()
+    scm = checks["scm"]
+    first = scm.set_index(["run", "model"])["first-impact max sinkage [mm]"]
+    triangular = f"softfall triangular / {MATCHING[1]}"
+    deeper = " and ".join(f"{first[(run, triangular)] / first[(run, 'Chrono SCM')] - 1:.0%} ({run})"
+                          for run in SCM_RUNS)
     text = (
         "Four checks that do not rest on the engine being right. (1) The same scenario through "
         "both engines: the compiled one and the scipy reference. (2) Closed forms: Eq. (32)'s "
@@ -264,10 +268,12 @@ def _validation_section(study, checks) -> Section:
         "the table): the stiff link is not a rigid body, and the contact episodes differ in "
         "number in both runs (SCM's grid nodes lose contact at different times, softfall's "
         "wheel is one contact). The other laws and memories show what the choice of model does: "
-        "the paper's triangular law sinks 15-17 % deeper, and 'reset' digs afresh at every fall.")
+        f"the paper's triangular law (with the same memory) sinks {deeper} deeper at the first "
+        "impact, and 'reset' digs afresh at every fall.")
     return Section("Validation", text, tables=[
         Table("Engines: fast against reference, paper case", checks["engines"],
-              "largest relative difference over all falls (touch times from fall 2)"),
+              "values: the number of falls, then fall 1's; largest relative difference over "
+              "all falls (touch times from fall 2, fall 1's being 0)"),
         Table("Closed forms", checks["closed"]),
         Table("Energy audit", checks["energy"],
               "largest |E(t) - E(0)| over the run, relative to the largest energy term"),

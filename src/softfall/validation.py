@@ -65,22 +65,30 @@ def linear_soil_first_stop(scenario: Scenario, k_z: float) -> tuple[float, np.nd
     return stop, state(stop)[:4]
 
 
+#: Per-fall quantities the engines are compared on: column -> (label, factor to its unit).
+ENGINE_QUANTITIES = {"sinkage_max [m]": ("max sinkage [mm]", 1e3),
+                     "force_max [N]": ("max force [N]", 1.0),
+                     "work_soil [J]": ("soil work [J]", 1.0),
+                     "liftoff_time [s]": ("lift-off time [s]", 1.0),
+                     "touch_time [s]": ("touch time [s]", 1.0)}
+
+
 def engines_agree(scenario: Scenario, log) -> pd.DataFrame:
-    """The scenario through both engines: the largest relative difference per quantity."""
+    """The scenario through both engines: fall 1's values and the largest relative difference
+    over all falls (touch times from fall 2, fall 1's being 0)."""
     fast = log.simulate(scenario, "validation, fast engine")
     reference = log.simulate(scenario, "validation, reference engine", engine="reference")
-    rows = [{"quantity": "falls", "fast": len(fast.falls), "reference": len(reference.falls),
+    rows = [{"quantity": "number of falls", "fast": len(fast.falls),
+             "reference": len(reference.falls),
              "largest relative difference": float(len(fast.falls) != len(reference.falls))}]
-    for column in ("sinkage_max [m]", "force_max [N]", "work_soil [J]", "liftoff_time [s]",
-                   "touch_time [s]"):
+    for column, (label, factor) in ENGINE_QUANTITIES.items():
         a, b = fast.falls[column].to_numpy(), reference.falls[column].to_numpy()
         count = min(len(a), len(b))
-        with np.errstate(invalid="ignore", divide="ignore"):
-            relative = np.abs(a[:count] - b[:count]) / np.maximum(np.abs(b[:count]), 1e-300)
-        rows.append({"quantity": column, "fast": a[0], "reference": b[0],
-                     "largest relative difference": float(np.nanmax(relative[1:] if column ==
-                                                                    "touch_time [s]"
-                                                                    else relative))})
+        first = 1 if column == "touch_time [s]" else 0
+        relative = np.abs(a[first:count] - b[first:count]) / np.abs(b[first:count])
+        rows.append({"quantity": label, "fast": a[0] * factor,
+                     "reference": b[0] * factor,
+                     "largest relative difference": float(np.nanmax(relative))})
     return pd.DataFrame(rows)
 
 
