@@ -67,10 +67,11 @@ def test_density_warning_is_shown_at_the_top_and_beside_fig_8(built_report):
 
 
 def test_density_warnings_name_the_extrapolated_falls(paper):
-    from softfall.report_text import density_warnings
+    from softfall.report_text import density_warnings, extrapolated_falls
 
     log = WarningLog()
     changing = log.simulate(paper, "changing")
+    assert extrapolated_falls(changing) == [5, 6]  # hatched in Fig. 8
     messages = density_warnings(changing, "changing")
     # Eqs. (11-12): density 1600 (1 + 0.0348 n_p): falls 5 and 6 at 1822.7 and 1878.4 kg/m^3
     assert len(messages) == 1 and "fall 5 at 1822.7" in messages[0]

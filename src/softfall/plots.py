@@ -184,17 +184,29 @@ def density_law(n: float, density_span=(1400.0, 1900.0)):
                                  "k_phi [N/m^(n+2)]": k_phi})
 
 
-def k_z_per_fall(cases: dict, falls: int):
-    """Fig. 8: the soil stiffness modulus k_z (Eq. 23) at each fall, one bar group per case."""
+def k_z_per_fall(cases: dict, falls: int, extrapolated: dict | None = None):
+    """Fig. 8: the soil stiffness modulus k_z (Eq. 23) at each fall, one bar group per case.
+
+    `extrapolated` maps a case to the falls whose moduli the density law extrapolates; their
+    bars are hatched and say so in the legend."""
     figure, axes = _figure()
     data = {"fall": np.arange(1, falls + 1)}
     width = 0.8 / len(cases)
+    extrapolated = extrapolated or {}
     for index, (name, result) in enumerate(cases.items()):
         k_z = result.falls["k_z [N/m^(n+1/2)]"].to_numpy()[:falls]
         k_z = np.pad(k_z, (0, falls - len(k_z)), constant_values=np.nan)
         data[f"{name} k_z [N/m^(n+1/2)]"] = k_z
-        axes.bar(data["fall"] + (index - (len(cases) - 1) / 2) * width, k_z / 1e3, width,
-                 label=f"{name} soil", **CASE_STYLE.get(name, {}))
+        flagged = np.isin(data["fall"], list(extrapolated.get(name, ())))
+        data[f"{name} extrapolated"] = flagged
+        bars = axes.bar(data["fall"] + (index - (len(cases) - 1) / 2) * width, k_z / 1e3, width,
+                        label=f"{name} soil", **CASE_STYLE.get(name, {}))
+        for bar, hatched in zip(bars, flagged, strict=True):
+            if hatched:
+                bar.set(hatch="//", edgecolor="k", alpha=0.55)
+    if any(extrapolated.values()):
+        axes.bar([np.nan], [np.nan], color="white", hatch="//", edgecolor="k",
+                 label="density outside the law's range: extrapolated")
     axes.set(xlabel="fall", ylabel="k_z [kN/m^(n+1/2)]",
              title="Fig. 8: normal-force coefficient k_z at each fall")
     axes.legend()

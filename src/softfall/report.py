@@ -22,7 +22,7 @@ from . import claims, plots, schematics, validation
 from .claims import WarningLog, check_claims, claims_over_grid, run_cases, with_options
 from .errors import SoftfallInputError
 from .page import render_html, render_markdown
-from .report_text import FIGURE_6_SPAN, density_warnings, sections_of
+from .report_text import FIGURE_6_SPAN, density_warnings, extrapolated_falls, sections_of
 from .results import write_atomically
 from .scenario import Scenario, load_scenario
 from .soils import builtin_soils
@@ -103,7 +103,8 @@ def draw_figures(study: Study) -> dict:
         "fig06_density_law": plots.density_law(scenario.soil.n, FIGURE_6_SPAN),
         "fig07_wheel_free_body": schematics.wheel_free_body(),
         "fig08_k_z": plots.k_z_per_fall({"constant": runs.constant, "changing": runs.changing},
-                                        min(5, len(runs.changing.falls))),
+                                        min(5, len(runs.changing.falls)),
+                                        {"changing": extrapolated_falls(runs.changing)}),
         "fig09_quarter_rover": schematics.quarter_rover(),
     }
     offset = 0.2
@@ -129,13 +130,13 @@ def draw_figures(study: Study) -> dict:
     return dict(sorted(figures.items()))
 
 
-def _png_bytes(figure) -> bytes:
+def png_bytes(figure) -> bytes:
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png", dpi=120)
     return buffer.getvalue()
 
 
-def _svg_bytes(figure) -> bytes:
+def svg_bytes(figure) -> bytes:
     buffer = io.BytesIO()
     figure.savefig(buffer, format="svg")
     return buffer.getvalue()
@@ -178,7 +179,7 @@ def build_report(scenario_path, out_dir, *, force=False, heights=GRID_HEIGHTS,
     figures = draw_figures(study)
     figures["validation_scm_depth"] = plots.scm_depth(checks["traces"])
     advance("figures")
-    images = {stem: _png_bytes(figure) for stem, (figure, _) in figures.items()}
+    images = {stem: png_bytes(figure) for stem, (figure, _) in figures.items()}
     sections, tables = sections_of(study, checks)
     warnings = density_warnings(study.runs.changing, "changing") + study.log.of(
         *study.log.entries)
@@ -188,7 +189,7 @@ def build_report(scenario_path, out_dir, *, force=False, heights=GRID_HEIGHTS,
              markdown_path: render_markdown(sections, title, label, warnings).encode()}
     for stem, (figure, data) in figures.items():
         files[out_dir / "figures" / f"{stem}.png"] = images[stem]
-        files[out_dir / "figures" / f"{stem}.svg"] = _svg_bytes(figure)
+        files[out_dir / "figures" / f"{stem}.svg"] = svg_bytes(figure)
         files[out_dir / "figures" / f"{stem}.csv"] = data.to_csv(index=False).encode()
     for name, table in tables.items():
         files[out_dir / "tables" / f"{name}.csv"] = table.to_csv(index=False).encode()

@@ -94,20 +94,26 @@ def per_fall_table(cases: dict) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def extrapolated_falls(result) -> list[int]:
+    """The falls whose moduli the density law extrapolates (density outside its range)."""
+    if result.scenario.options.soil_change != "density-law":
+        return []
+    low, high = DENSITY_LAW_RANGE
+    density = result.falls["density [kg/m^3]"]
+    return [int(f) for f in result.falls["fall"][(density < low) | (density > high)]]
+
+
 def density_warnings(result, case: str) -> list[str]:
     """The falls of `result` whose density lies outside the density law's range."""
-    low, high = DENSITY_LAW_RANGE
-    falls = result.falls
-    outside = falls[(falls["density [kg/m^3]"] < low) | (falls["density [kg/m^3]"] > high)]
-    if outside.empty or result.scenario.options.soil_change != "density-law":
+    falls = result.falls.set_index("fall")
+    outside = extrapolated_falls(result)
+    if not outside:
         return []
-    listed = ", ".join(f"fall {int(f['fall'])} at {f['density [kg/m^3]']:.1f} kg/m^3"
-                       for _, f in outside.iterrows())
+    low, high = DENSITY_LAW_RANGE
+    listed = ", ".join(f"fall {f} at {falls.loc[f, 'density [kg/m^3]']:.1f} kg/m^3"
+                       for f in outside)
     return [f"{case} soil: {listed}: outside {low:g}-{high:g} kg/m^3, the range taken for the "
             "density law (Eqs. 13-14); their k_c, k_phi and k_z are extrapolations"]
-
-
-# --- notes on the paper ----------------------------------------------------------------------
 
 
 def paper_notes(scenario: Scenario, by_law: dict) -> tuple[str, pd.DataFrame]:
@@ -199,6 +205,7 @@ def _figures_section(study) -> Section:
     runs = study.runs
     changing = density_warnings(runs.changing, "changing")
     note = "k_0 and k_uA illustrative (the paper gives none)"
+    overlap = "smaller areas are drawn over larger ones, each in its line's colour"
     captions = [
         ("fig01_pressure_sinkage", "Fig. 1: pressure-sinkage curves of the five Table 1 soils, "
                                    "Eq. (2)", []),
@@ -224,10 +231,10 @@ def _figures_section(study) -> Section:
         ("fig12_force_time", "Fig. 12: the soil's normal force against time, constant soil", []),
         ("fig13_force_time", "Fig. 13: the soil's normal force against time, changing soil",
          changing),
-        ("fig14_force_sinkage", "Fig. 14: soil force against sinkage, constant soil (area = "
-                                "work)", []),
-        ("fig15_force_sinkage", "Fig. 15: soil force against sinkage, changing soil (area = "
-                                "work)", changing),
+        ("fig14_force_sinkage", "Fig. 14: soil force against sinkage, constant soil; a fall's "
+                                f"work is the whole area under its curve ({overlap})", []),
+        ("fig15_force_sinkage", "Fig. 15: soil force against sinkage, changing soil; a fall's "
+                                f"work is the whole area under its curve ({overlap})", changing),
     ]
     return Section("The paper's figures",
                    "All fifteen figures, in the paper's numbering. Figs. 2, 4 and 5 are "
