@@ -26,7 +26,8 @@ def test_scm_data_reads_as_its_readme_summarises():
 def agreement():
     table, _ = validation.scm_comparison(WarningLog(), laws=(validation.MATCHING[0],),
                                          memories=(validation.MATCHING[1],))
-    return validation.scm_agreement(table).set_index(["run", "quantity"])["relative difference"]
+    agreement = validation.scm_agreement(table).set_index(["run", "quantity"])
+    return agreement["relative difference [%]"] / 100
 
 
 def test_first_impact_sinkage_agrees_with_scm_to_one_percent(agreement):

@@ -94,7 +94,7 @@ class WarningLog:
         for label in labels:
             for message in self.entries.get(label, []):
                 raised.setdefault(message, []).append(label)
-        return [f"{message} (runs: {', '.join(runs)})" for message, runs in raised.items()]
+        return [f"{message} (runs: {'; '.join(runs)})" for message, runs in raised.items()]
 
     def starting(self, prefix) -> list[str]:
         return self.of(*[label for label in self.entries if label.startswith(prefix)])

@@ -53,7 +53,9 @@ class Section:
 
     @property
     def anchor(self) -> str:
-        return re.sub(r"[^a-z0-9]+", "-", self.title.lower()).strip("-")
+        """The heading's id as GitHub derives it, so that report.md's contents link too:
+        lower case, punctuation dropped, spaces to hyphens."""
+        return re.sub(r"[^\w\- ]", "", self.title.lower()).replace(" ", "-")
 
 
 def format_cell(value) -> str:

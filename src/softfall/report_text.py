@@ -246,9 +246,9 @@ def _figures_section(study) -> Section:
 def _validation_section(study, checks) -> Section:
     agreement = checks["agreement"]
     matching = agreement[agreement["quantity"].str.startswith("first-impact")]
-    worst = float(np.max(np.abs(matching["relative difference"])))
+    worst = float(np.max(np.abs(matching["relative difference [%]"]))) / 100
     a1 = agreement[agreement["run"] == "A1"]
-    a1_worst = float(np.max(np.abs(a1["relative difference"])))
+    a1_worst = float(np.max(np.abs(a1["relative difference [%]"]))) / 100
     scm = checks["scm"]
     first = scm.set_index(["run", "model"])["first-impact max sinkage [mm]"]
     triangular = f"softfall triangular / {MATCHING[1]}"

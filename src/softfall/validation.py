@@ -187,7 +187,7 @@ def scm_comparison(log, laws=("triangular", "triangular-exact", "bekker-arc"),
 
 
 def scm_agreement(table: pd.DataFrame) -> pd.DataFrame:
-    """Relative difference of the matching model's summary from SCM's, per run."""
+    """Relative difference [%] of the matching model's summary from SCM's, per run."""
     rows = []
     for run, group in table.groupby("run", sort=False):
         scm = group[group["model"] == "Chrono SCM"].iloc[0]
@@ -196,5 +196,5 @@ def scm_agreement(table: pd.DataFrame) -> pd.DataFrame:
                        "rest depth [mm]", "first lift-off [s]", "next landing [s]"):
             rows.append({"run": run, "quantity": column, "Chrono SCM": scm[column],
                          "softfall": ours[column],
-                         "relative difference": ours[column] / scm[column] - 1})
+                         "relative difference [%]": 100 * (ours[column] / scm[column] - 1)})
     return pd.DataFrame(rows)
