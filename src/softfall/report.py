@@ -21,9 +21,9 @@ import pandas as pd
 from . import claims, plots, schematics, validation
 from .claims import WarningLog, check_claims, claims_over_grid, run_cases, with_options
 from .errors import SoftfallInputError
+from .outputs import write_atomically
 from .page import render_html, render_markdown
 from .report_text import FIGURE_6_SPAN, density_warnings, extrapolated_falls, sections_of
-from .results import write_atomically
 from .scenario import Scenario, load_scenario
 from .soils import builtin_soils
 
