@@ -156,10 +156,10 @@ def soft_vs_hard(scenario, runs) -> Claim:
         "harder to pull out; a harder soil the opposite (Section 6)",
         f"fall 1 on moduli x {SOFTER:g} / as given / x {HARDER:g} (constant soil): max force "
         + " / ".join(f"{f:.0f}" for f in force) + " N, max sinkage "
-        + " / ".join(f"{s * 1e3:.1f}" for s in sinkage) + " mm, height the suspension pulls the "
-        "wheel to after lift-off " + " / ".join(f"{a * 1e3:.1f}" for a in apex) + " mm",
-        bool(softer), "strictly ordered: force rising, sinkage falling and pull-out height "
-        "rising from the softer to the harder soil",
+        + " / ".join(f"{s * 1e3:.1f}" for s in sinkage) + " mm, rise of the wheel from its "
+        "lift-off point to its flight apex " + " / ".join(f"{a * 1e3:.1f}" for a in apex) + " mm",
+        bool(softer), "strictly ordered: force rising, sinkage falling and the rise after "
+        "lift-off growing from the softer to the harder soil",
         numbers={"force_soft": force[0], "sinkage_soft": sinkage[0], "apex_soft": apex[0]})
 
 

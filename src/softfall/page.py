@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import pandas as pd
 
 #: Verdict words and the class that colours them.
-VERDICT_CLASSES = (("does not hold", "not"), ("holds", "holds"), ("depends", "depends"))
+VERDICT_CLASSES = (("does not hold", "not"), ("holds", "holds"))
 
 STYLE = (
     "body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222;"
@@ -24,7 +24,7 @@ STYLE = (
     ".warn{background:#fff4d6;border-left:4px solid #c98a00;padding:0.4em 0.8em;margin:0.6em 0;"
     "font-size:0.9em}.warn ul{margin:0.2em 0;padding-left:1.2em}"
     ".holds{color:#176117;font-weight:bold}.not{color:#a31515;font-weight:bold}"
-    ".depends{color:#8a5a00;font-weight:bold}nav ol{padding-left:1.4em}"
+    "nav ol{padding-left:1.4em}"
     "code{overflow-wrap:anywhere}p,li{overflow-wrap:break-word}"
 )
 

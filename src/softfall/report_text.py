@@ -86,7 +86,7 @@ def per_fall_table(cases: dict) -> pd.DataFrame:
                 "at rest [ms]": 1e3 * rest["rest [s]"].get(number, 0.0),
                 "stops": int(rest["stops"].get(number, 0)),
                 "2 to 3 [ms]": 1e3 * (fall["liftoff_time [s]"] - fall["sinkage_max_time [s]"]),
-                "apex height [mm]": 1e3 * fall["flight_apex [m]"],
+                "rise 3 to 4 [mm]": 1e3 * fall["flight_apex [m]"],
                 "density [kg/m^3]": density,
                 "density law": ("-" if np.isnan(density) else "in range" if low <= density
                                 <= high else "extrapolated"),
