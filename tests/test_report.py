@@ -172,7 +172,8 @@ def test_negligible_and_triangle_can_hold(paper):
 def test_every_claim_carries_numbers_that_move_with_the_inputs(paper):
     base = modified(paper, run=replace(paper.run, t_end=1.2, max_falls=4))
     other = modified(base, drop_height=0.1,
-                     soil=replace(base.soil, n=0.9, multipass_k2=0.2, k_phi=base.soil.k_phi * 1.1))
+                     soil=replace(base.soil, n=0.9, multipass_k2=0.2, multipass_k3=0.05,
+                                       k_phi=base.soil.k_phi * 1.1))
     before = check_claims(base, run_cases(base, WarningLog()))
     after = check_claims(other, run_cases(other, WarningLog()))
     assert [c.claim for c in before] == [c.claim for c in after]
@@ -181,3 +182,14 @@ def test_every_claim_carries_numbers_that_move_with_the_inputs(paper):
         assert any(first.numbers[key] != second.numbers[key] for key in first.numbers), (
             first.claim)
 
+
+
+def test_compaction_slows_only_with_slip(paper):
+    # Eqs. (11-12) at zero slip add k_3 gamma_o = 0.0348 x 15696 = 546.2 N/m^3 at every fall: a
+    # constant increase, so "less and less" does not hold. With slip, Eqs. (9-10) add the slip
+    # term once, at the second fall (18.9 % at i_p = 0.3), and the claim's test holds.
+    log = WarningLog()
+    still = claims.compaction_slows(paper, run_cases(paper, log))
+    assert not still.holds and still.numbers["first_step"] == pytest.approx(0.0348 * 1600 * 9.81)
+    slipping = with_options(paper, slip=0.3)
+    assert claims.compaction_slows(slipping, run_cases(slipping, log)).holds

@@ -221,6 +221,46 @@ def gradual_vs_concentrated(scenario, runs) -> Claim:
         numbers={"share_constant": constant, "share_changing": changing})
 
 
+def sprung_mass_vibrates_in_dwell(scenario, runs) -> Claim:
+    series = runs.changing.timeseries
+    resting = series[series["stage"] == "dwell"]
+    speed = float(resting["v_s [m/s]"].abs().max()) if len(resting) else 0.0
+    reversals = []
+    for _, fall in resting.groupby("fall"):
+        velocity = np.sign(fall["v_s [m/s]"].to_numpy())
+        reversals.append(int(np.sum(velocity[1:] * velocity[:-1] < 0)))
+    return Claim(
+        "sprung_mass_vibrates_in_dwell",
+        "In the second stage the wheel dwells and the sprung mass continues to vibrate",
+        "reversals of the sprung mass's velocity while the wheel is at rest, per fall (changing "
+        "soil): " + ", ".join(str(r) for r in reversals) + f"; its largest speed then "
+        f"{speed:.2f} m/s", len(reversals) > 0
+        and all(r >= 1 for r in reversals),
+        "at least one reversal in every fall's time at rest (sampled at the series' points)",
+        numbers={"reversals": sum(reversals), "largest_speed": speed})
+
+
+def compaction_slows(scenario, runs) -> Claim:
+    density = _falls(runs.changing, "unit_weight [N/m^3]")
+    steps = np.diff(density)
+    relative = steps / density[:-1]
+    tolerance = 1e-9 * abs(steps[0]) if len(steps) else 0.0  # rounding of equal steps
+    shrinking = (len(steps) > 1 and bool(np.all(np.diff(steps) <= tolerance))
+                 and bool(steps[-1] < steps[0] - tolerance))
+    return Claim(
+        "compaction_slows",
+        "During the successive falls the soil's compactness increases less and less (Section 6; "
+        "Fig. 5: the largest increase between the first and second pass)",
+        "increase of the unit weight from fall to fall: " + ", ".join(
+            f"{d:.1f}" for d in steps) + " N/m^3 (relative to the fall before: "
+        + ", ".join(f"{r:.2%}" for r in relative) + "); Eqs. (11-12) add k_3 of the untouched "
+        "value at every fall", shrinking,
+        "no fall's increase larger than the one before, and the last smaller than the first (a "
+        "constant increase, as Eqs. 11-12 give at zero slip, does not hold; with slip, the term "
+        "of Eqs. 9-10 front-loads it)",
+        numbers={"first_step": float(steps[0]) if len(steps) else float("nan")})
+
+
 def first_work_same(scenario, runs) -> Claim:
     constant, changing = (_falls(r, "work_soil [J]")[0] for r in (runs.constant, runs.changing))
     difference = abs(changing / constant - 1)
@@ -321,8 +361,8 @@ def slip_terms(scenario, runs) -> Claim:
 
 #: The checks, in the order of the paper's text.
 CHECKS = (soft_vs_hard, k_z_constant, k_z_rises_rapidly, major_change_first,
-          gradual_vs_concentrated, impulse_like, first_work_same, energy_pattern, triangle_work,
-          linear_spring, negligible, slip_terms)
+          gradual_vs_concentrated, compaction_slows, sprung_mass_vibrates_in_dwell, impulse_like,
+          first_work_same, energy_pattern, triangle_work, linear_spring, negligible, slip_terms)
 
 
 def check_claims(scenario: Scenario, runs: Runs) -> list[Claim]:
