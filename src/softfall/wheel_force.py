@@ -201,7 +201,7 @@ def wong_unloading_line(law, contact: Contact, z_a: float, k_0: float, k_ua: flo
     tangent ``dF/dz`` of the virgin curve at ``z_A``, the line would leave the soil above its
     original surface or run above the virgin curve, and the soil would give back more energy than
     it took (small ``z_A`` with ``n < 1`` always does). There the slope is raised to the larger
-    of the two, the least that keeps the line under the virgin curve; docs/model.md is silent on it.
+    of the two, the least that keeps the line under the virgin curve; the paper is silent on it.
     """
     force_a = float(law(z_a, contact))
     pressure_a = contact.pressure_coefficient * z_a**contact.n
