@@ -174,7 +174,6 @@ def paper(scenario_path, out_dir, force):
 
     from .report import build_report
 
-    prepare_outputs(out_dir, ("report.html", "report.md"), force)
     bar = Progress(TextColumn("{task.description:<40}"), BarColumn(), TimeElapsedColumn(),
                    console=errors, transient=True, disable=not errors.is_terminal)
     task = bar.add_task("paper report", total=1.0)

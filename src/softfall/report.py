@@ -21,7 +21,7 @@ import pandas as pd
 from . import claims, plots, schematics, validation
 from .claims import WarningLog, check_claims, claims_over_grid, run_cases, with_options
 from .errors import SoftfallInputError
-from .outputs import write_atomically
+from .outputs import prepare_outputs, write_set
 from .page import render_html, render_markdown
 from .report_text import FIGURE_6_SPAN, density_warnings, extrapolated_falls, sections_of
 from .scenario import Scenario, load_scenario
@@ -39,16 +39,6 @@ PLATE_WIDTH = 0.1
 WONG_FIGURE_SOIL = "clay"
 ILLUSTRATIVE_WONG = (4.0e6, 1.5e8)
 WONG_NOTE = "illustrative k_0 = 4 MN/m^3, k_uA = 150 MN/m^4: the paper gives none"
-
-def refuse_clobber(out_dir: Path, force: bool) -> tuple[Path, Path]:
-    """The report's HTML and Markdown paths; raises if either exists and `force` is false."""
-    paths = (Path(out_dir) / "report.html", Path(out_dir) / "report.md")
-    for path in paths:
-        if path.exists() and not force:
-            raise SoftfallInputError(
-                f"output {str(path)!r} exists; refusing to overwrite (use --force)")
-    return paths
-
 
 # --- the study -------------------------------------------------------------------------------
 
@@ -157,7 +147,7 @@ def build_report(scenario_path, out_dir, *, force=False, heights=GRID_HEIGHTS,
     once the inputs are checked.
     """
     out_dir = Path(out_dir)
-    html_path, markdown_path = refuse_clobber(out_dir, force)
+    html_path, markdown_path = prepare_outputs(out_dir, ("report.html", "report.md"), force)
     scenario = load_scenario(scenario_path)
     if scenario.options.soil_change == "none":
         raise SoftfallInputError(
@@ -193,9 +183,10 @@ def build_report(scenario_path, out_dir, *, force=False, heights=GRID_HEIGHTS,
         files[out_dir / "figures" / f"{stem}.csv"] = data.to_csv(index=False).encode()
     for name, table in tables.items():
         files[out_dir / "tables" / f"{name}.csv"] = table.to_csv(index=False).encode()
-    for path, content in files.items():
+    for path in files:
         path.parent.mkdir(parents=True, exist_ok=True)
-        write_atomically(path, lambda target, content=content: Path(target).write_bytes(content))
+    write_set({path: lambda target, content=content: Path(target).write_bytes(content)
+               for path, content in files.items()})  # all or nothing under the final names
     advance("written")
     return html_path
 
