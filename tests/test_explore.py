@@ -184,17 +184,23 @@ def wait_for_table(page, result) -> None:
         page.wait_for_timeout(50)
 
 
+#: The page's case runs in the server's process, the test's in its own: they agree to the
+#: engine's tolerance (rtol 1e-10 a step, a few 1e-9 after a run's bounces; a full suite run
+#: once showed 1.1e-9 in the last bounces' times), not bit for bit.
+ENGINE = 1e-8
+
+
 def assert_plots_show(page, result, case="current") -> None:
     """The plotted series of `case` are `result`'s, in the plots' units (mm, N)."""
     series = result.timeseries
     np.testing.assert_allclose(source_column(page, f"{case}-series", "t"), series["time [s]"],
-                               rtol=1e-12)
+                               rtol=ENGINE)
     np.testing.assert_allclose(source_column(page, f"{case}-series", "z_us"),
-                               series["z_us [m]"] * 1e3, rtol=1e-9, atol=1e-12)
+                               series["z_us [m]"] * 1e3, rtol=ENGINE, atol=1e-9)
     np.testing.assert_allclose(source_column(page, f"{case}-series", "force"),
-                               series["soil_force [N]"], rtol=1e-9, atol=1e-9)
+                               series["soil_force [N]"], rtol=ENGINE, atol=1e-6)
     np.testing.assert_allclose(source_column(page, f"{case}-falls", "k_z") * 1e3,
-                               result.falls["k_z [N/m^(n+1/2)]"], rtol=1e-9)
+                               result.falls["k_z [N/m^(n+1/2)]"], rtol=ENGINE)
 
 
 @browser_test
@@ -290,18 +296,19 @@ def test_downloads_reload_and_rerun(page, paper_case, tmp_path):
     assert replace(loaded, name=lower.name) == replace(lower, soil=replace(lower.soil,
                                                                           name="inline"))
     rerun = quiet_simulate(loaded)
-    pd.testing.assert_frame_equal(rerun.falls, expected.falls, rtol=1e-12)
+    pd.testing.assert_frame_equal(rerun.falls, expected.falls, rtol=ENGINE)
 
     falls = pd.read_csv(download(page, "falls.csv", tmp_path))
-    pd.testing.assert_frame_equal(falls, expected.falls, rtol=1e-12, check_dtype=False)
+    pd.testing.assert_frame_equal(falls, expected.falls, rtol=ENGINE, check_dtype=False)
     series = pd.read_csv(download(page, "timeseries.csv", tmp_path))
-    pd.testing.assert_frame_equal(series, expected.timeseries, rtol=1e-12, check_dtype=False)
+    pd.testing.assert_frame_equal(series, expected.timeseries, rtol=ENGINE,
+                                  check_dtype=False)
     energy = pd.read_csv(download(page, "energy.csv", tmp_path))
-    pd.testing.assert_frame_equal(energy, expected.energy, rtol=1e-12, atol=1e-12,
+    pd.testing.assert_frame_equal(energy, expected.energy, rtol=ENGINE, atol=1e-9,
                                   check_dtype=False)
     with xr.open_dataset(download(page, "result.nc", tmp_path), engine="scipy") as dataset:
         np.testing.assert_allclose(dataset["sinkage_max"], expected.falls["sinkage_max [m]"],
-                                   rtol=1e-12)
+                                   rtol=ENGINE)
         assert dataset["sinkage_max"].attrs["units"] == "m"
 
 
