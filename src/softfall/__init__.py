@@ -7,7 +7,7 @@ force on the wheel (:mod:`.wheel_force`), scenarios (:mod:`.scenario`), the simu
 """
 
 from .errors import SinkageBeyondRadiusError, SoftfallInputError
-from .results import SimulationResult
+from .results import SimulationResult, load_result
 from .scenario import Options, Rover, Run, Scenario, Wheel, load_scenario, scenario_from_dict
 from .simulate import simulate
 from .soils import Soil, builtin_soils, get_soil, load_soil_file
@@ -15,6 +15,6 @@ from .soils import Soil, builtin_soils, get_soil, load_soil_file
 __all__ = [
     "Options", "Rover", "Run", "Scenario", "SimulationResult", "SinkageBeyondRadiusError",
     "Soil", "SoftfallInputError", "Wheel", "builtin_soils", "get_soil", "load_scenario",
-    "load_soil_file", "scenario_from_dict", "simulate",
+    "load_result", "load_soil_file", "scenario_from_dict", "simulate",
 ]
 __version__ = "0.1.0"

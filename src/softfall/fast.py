@@ -1237,4 +1237,4 @@ def simulate_fast(scenario, samples: int = 4096):
     })
     table = pd.DataFrame(falls[:count], columns=list(FALL_FIELDS))
     return build_result(scenario, series, table, TERMINATIONS[termination],
-                        [message for message, _ in found])
+                        [message for message, _ in found], "fast")

@@ -1,10 +1,13 @@
 """The result of a simulation: per-fall table, time series and energy audit, with units.
 
 Columns are named ``"quantity [unit]"``. ``to_xarray`` gives one self-describing Dataset (dims
-``fall`` and ``sample``, units as attributes); ``save`` writes CSV files and a NetCDF file,
-atomically, and refuses to overwrite existing files unless asked.
+``fall`` and ``time``, CF-style ``units`` and ``long_name`` attributes); ``save`` writes CSV
+files and a NetCDF file, atomically, and refuses to overwrite existing files unless asked;
+:func:`load_result` reads a saved result back. In a notebook a result shows itself as a short
+summary and draws itself through ``result.plot``.
 """
 
+import html
 import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -49,6 +52,58 @@ FALL_COLUMNS = {
     "k_phi": "k_phi [N/m^(n+2)]",
 }
 
+#: What each column of the three tables is, for ``long_name`` attributes (by variable name).
+LONG_NAMES = {
+    "fall": "fall number",
+    "touch_time": "time of touch-down",
+    "wheel_speed_touch": "wheel speed at touch-down, downward",
+    "body_speed_touch": "sprung-mass speed at touch-down, downward",
+    "sinkage_touch": "sinkage at touch-down",
+    "sinkage_max": "deepest sinkage of the fall",
+    "sinkage_max_time": "time of the deepest sinkage",
+    "force_max": "largest soil force of the fall",
+    "work_soil": "work of the soil force over the fall",
+    "work_triangle": "work of the soil force as the triangle of Eq. 32",
+    "work_exact_over_triangle": "work of the soil force over the triangle of Eq. 32",
+    "impact_loss": "energy lost at touch-down",
+    "dwell_start": "start of the dwell stage",
+    "dwell_end": "end of the dwell stage",
+    "dwell_time": "duration of the dwell stage",
+    "liftoff_time": "time of lift-off",
+    "flight_apex": "highest point of the flight after lift-off, downward",
+    "flight_apex_time": "time of the flight's highest point",
+    "rut_depth": "depth of the rut below the original surface",
+    "k_z": "normal-force coefficient k_z of Eq. 23",
+    "unit_weight": "unit weight of the soil",
+    "cohesion": "cohesion of the soil",
+    "density": "mass density of the soil",
+    "k_c": "Bekker cohesive modulus k_c",
+    "k_phi": "Bekker frictional modulus k_phi",
+    "time": "time since first contact",
+    "z_s": "sprung-mass displacement, downward",
+    "z_us": "wheel displacement, downward",
+    "v_s": "sprung-mass velocity, downward",
+    "v_us": "wheel velocity, downward",
+    "soil_force": "soil force on the wheel (the reaction holding it in dwell)",
+    "sinkage": "sinkage below the surface the soil memory counts from (0 in flight)",
+    "stage": "stage of the fall",
+    "fall_of_sample": "fall number of the sample",
+    "kinetic": "kinetic energy of both masses",
+    "spring": "energy stored in the suspension spring",
+    "gravity": "gravitational potential energy",
+    "soil_work": "work done on the soil since first contact",
+    "damper_work": "work dissipated in the damper since first contact",
+    "impact_loss_cumulative": "energy lost at touch-downs since first contact",
+    "total": "sum of the energy terms",
+    "residual": "energy residual relative to the largest term",
+}
+#: The tables of a result and the dimension of each in :meth:`SimulationResult.to_xarray`.
+TABLES = {"falls": "fall", "timeseries": "time", "energy": "time"}
+#: Rows of the per-fall table shown by ``repr`` and ``_repr_html_``, and its columns.
+SHOWN_FALLS = 3
+SUMMARY_COLUMNS = ("fall", "touch_time [s]", "wheel_speed_touch [m/s]", "sinkage_max [m]",
+                   "force_max [N]", "work_soil [J]", "dwell_time [s]", "flight_apex [m]")
+
 
 @dataclass
 class SimulationResult:
@@ -63,6 +118,8 @@ class SimulationResult:
     energy : the energy audit at every sample (MODEL.md, "Work and energy")
     termination : ``"t_end"``, ``"max_falls"`` or ``"rest"``
     energy_residual : largest ``|E(t) - E(0)|`` over the run relative to the largest term
+    warnings : what the run warned of, one message each
+    engine : ``"fast"`` or ``"reference"``, the engine that ran it
     """
 
     scenario: object
@@ -72,32 +129,83 @@ class SimulationResult:
     termination: str
     energy_residual: float
     warnings: list = field(default_factory=list)
+    engine: str = "fast"
+
+    @property
+    def plot(self):
+        """Figures of this result, as pandas' ``DataFrame.plot``: ``result.plot.displacements()``,
+        ``.force_time()``, ``.force_sinkage()``, ``.energy()``, each returning a matplotlib Axes
+        (its ``.figure`` shows in a notebook; ``savefig`` writes it)."""
+        from .result_plots import ResultPlots
+
+        return ResultPlots(self)
+
+    def _summary(self) -> str:
+        name = getattr(self.scenario, "name", "scenario")
+        return (f"SimulationResult of {name!r}: engine {self.engine}, {len(self.falls)} falls, "
+                f"ended by {self.termination}, energy residual {self.energy_residual:.2e}, "
+                f"{len(self.warnings)} warning(s)")
+
+    def __repr__(self) -> str:
+        shown = self.falls[[c for c in FALL_COLUMNS.values() if c in SUMMARY_COLUMNS]]
+        more = len(self.falls) - SHOWN_FALLS
+        text = shown.head(SHOWN_FALLS).to_string(index=False, float_format="{:.4g}".format)
+        return (f"{self._summary()}\n{text}" + (f"\n... {more} more falls" if more > 0 else "")
+                + "\n(result.falls, .timeseries, .energy: DataFrames; .to_xarray(); .plot)")
+
+    def _repr_html_(self) -> str:
+        shown = self.falls[[c for c in FALL_COLUMNS.values() if c in SUMMARY_COLUMNS]]
+        more = len(self.falls) - SHOWN_FALLS
+        table = shown.head(SHOWN_FALLS).to_html(index=False, float_format="{:.4g}".format,
+                                                border=0)
+        warnings = "".join(f"<li>{html.escape(w)}</li>" for w in self.warnings)
+        return (f"<div><p><b>{html.escape(self._summary())}</b></p>{table}"
+                + (f"<p>... {more} more falls (<code>result.falls</code>)</p>" if more > 0
+                   else "")
+                + (f"<details><summary>warnings</summary><ul>{warnings}</ul></details>"
+                   if warnings else "") + "</div>")
 
     def to_xarray(self):
-        """One xarray Dataset: per-fall variables on ``fall``, series on ``sample``."""
+        """One xarray Dataset: per-fall variables on ``fall``, series and energy on ``time``.
+
+        Every variable has CF-style ``units`` (``"1"`` for dimensionless) and ``long_name``
+        attributes; ``stage`` is a flag variable (``flag_values``, ``flag_meanings``). The time
+        of a stage boundary appears twice (it closes one stage and opens the next), so select by
+        position (``isel``) rather than by time. The scenario, termination, energy residual,
+        engine and warnings are attributes; :func:`load_result` reads it all back.
+        """
         import xarray as xr
 
+        from . import __version__
+
         variables = {}
-        for frame, dim in ((self.falls, "fall"), (self.timeseries, "sample"),
-                           (self.energy, "sample")):
-            for column in frame.columns:
-                if column == "fall" and dim == "fall":
+        for table, dim in TABLES.items():
+            for column in getattr(self, table).columns:
+                name = _variable_name(table, column)
+                if name in variables or name == "fall":
                     continue
-                name, unit = split_key(column)
-                values = frame[column].to_numpy()
-                attrs = {"units": unit} if unit else {}
+                values = getattr(self, table)[column].to_numpy()
+                unit = split_key(column)[1]
+                attrs = {"long_name": LONG_NAMES[name], "softfall_table": table,
+                         "softfall_column": column}
+                if unit:
+                    attrs["units"] = "1" if unit == "-" else unit
                 if name == "stage":
-                    codes = {name: code for code, name in STAGES.items()}
+                    codes = {stage: code for code, stage in STAGES.items()}
                     values = np.array([codes[v] for v in values], dtype=np.int8)
-                    attrs = {"flag_values": list(codes.values()),
-                             "flag_meanings": " ".join(codes)}
-                key = f"{name}_of_sample" if (name == "fall" and dim == "sample") else name
-                variables[key] = xr.Variable(dim, values, attrs)
-        dataset = xr.Dataset(variables, coords={"fall": self.falls["fall"].to_numpy()})
+                    attrs.update(flag_values=np.array(list(codes.values()), dtype=np.int8),
+                                 flag_meanings=" ".join(codes))
+                variables[name] = xr.Variable(dim, values, attrs)
+        time = variables.pop("time")
+        dataset = xr.Dataset(variables, coords={
+            "fall": ("fall", self.falls["fall"].to_numpy(),
+                     {"long_name": LONG_NAMES["fall"], "softfall_table": "falls",
+                      "softfall_column": "fall"}),
+            "time": time})
         dataset.attrs.update(
             title=f"softfall simulation of {getattr(self.scenario, 'name', 'scenario')}",
-            termination=self.termination,
-            energy_residual=self.energy_residual,
+            Conventions="CF-1.8", source=f"softfall {__version__}", engine=self.engine,
+            termination=self.termination, energy_residual=self.energy_residual,
             warnings=json.dumps(self.warnings),
             scenario=json.dumps(asdict(self.scenario), default=str),
         )
@@ -150,7 +258,7 @@ def energy_audit(scenario, series: pd.DataFrame, impact_loss) -> tuple[pd.DataFr
     return frame, float(np.max(np.abs(frame["residual [-]"])))
 
 
-def build_result(scenario, series: pd.DataFrame, falls, termination, warnings):
+def build_result(scenario, series: pd.DataFrame, falls, termination, warnings, engine):
     """Assemble a :class:`SimulationResult` from an engine's samples and fall records.
 
     `series` has the time-series columns plus ``soil_work [J]``, ``damper_work [J]`` and
@@ -167,4 +275,69 @@ def build_result(scenario, series: pd.DataFrame, falls, termination, warnings):
     table["dwell_time"] = table["dwell_end"] - table["dwell_start"]
     table["fall"] = table["fall"].astype(int)
     table = table[list(FALL_COLUMNS)].rename(columns=FALL_COLUMNS)
-    return SimulationResult(scenario, table, series, energy, termination, residual, warnings)
+    return SimulationResult(scenario, table, series, energy, termination, residual, warnings,
+                            engine)
+
+
+def _variable_name(table: str, column: str) -> str:
+    """The Dataset variable of a table's column: its name, made unique across the tables."""
+    name = split_key(column)[0]
+    if table == "timeseries" and name == "fall":
+        return "fall_of_sample"
+    if table == "energy" and name == "impact_loss":
+        return "impact_loss_cumulative"
+    return name
+
+
+def _scenario_of(fields: dict):
+    """The :class:`~softfall.scenario.Scenario` of ``dataclasses.asdict(scenario)``."""
+    from .scenario import Options, Rover, Run, Scenario, Wheel
+    from .soils import Soil
+
+    parts = {"rover": Rover, "wheel": Wheel, "soil": Soil, "options": Options, "run": Run}
+    return Scenario(**{key: parts[key](**value) if key in parts else value
+                       for key, value in fields.items()})
+
+
+def result_from_xarray(dataset) -> SimulationResult:
+    """The :class:`SimulationResult` a :meth:`SimulationResult.to_xarray` Dataset holds."""
+    tables = {table: {} for table in TABLES}
+    for name in [*dataset.coords, *dataset.data_vars]:
+        variable = dataset[name]
+        table, column = variable.attrs["softfall_table"], variable.attrs["softfall_column"]
+        values = variable.to_numpy()
+        if name == "stage":
+            values = pd.Series(values.astype(int)).map(STAGES).to_numpy()
+        elif values.dtype.kind in "iu":
+            values = values.astype(np.int64)  # NetCDF 3 stores integers as 32-bit
+        tables[table][column] = values
+        if name == "time":
+            tables["energy"][column] = values
+    frames = {}
+    for table, columns in tables.items():
+        order = {"falls": list(FALL_COLUMNS.values())}.get(table, list(columns))
+        frames[table] = pd.DataFrame({column: columns[column] for column in order})
+    attrs = dataset.attrs
+    return SimulationResult(
+        _scenario_of(json.loads(attrs["scenario"])), frames["falls"], frames["timeseries"],
+        frames["energy"], attrs["termination"], float(attrs["energy_residual"]),
+        json.loads(attrs["warnings"]), attrs["engine"])
+
+
+def load_result(path) -> SimulationResult:
+    """Read a result saved by :meth:`SimulationResult.save` (its folder, or its ``result.nc``).
+
+    Every table, the scenario, the termination, the residual and the warnings come back as they
+    were saved.
+    """
+    import xarray as xr
+
+    from .errors import SoftfallInputError
+
+    path = Path(path)
+    file = path / "result.nc" if path.is_dir() else path
+    if not file.is_file():
+        raise SoftfallInputError(f"result {str(path)!r}: no such file (a folder written by "
+                                 "'softfall run --out' or its result.nc)")
+    with xr.open_dataset(file, engine="scipy") as dataset:
+        return result_from_xarray(dataset.load())

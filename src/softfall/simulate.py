@@ -482,7 +482,7 @@ class _ReferenceRun:
             stage, t, y = step
             step = stage(t, y)
         return build_result(self.scenario, self._series(), self.falls, self.reason,
-                            self.warnings)
+                            self.warnings, "reference")
 
     def _series(self) -> pd.DataFrame:
         """The samples of every stage, with the sinkage counted from the stage's surface (0 while
