@@ -328,7 +328,8 @@ def test_sweep_command_writes_netcdf_and_heatmap(tmp_path):
     result = CliRunner().invoke(main, ["sweep", str(spec), "--out", str(tmp_path / "out")])
     assert result.exit_code == 0, result.output
     dataset = xr.load_dataset(tmp_path / "out" / "sweep.nc")
-    assert dataset.sizes["case"] == 4 * 2 * 3 and "sinkage_max" in dataset
+    assert (dataset.sizes["drop_height"], dataset.sizes["gravity"], dataset.sizes["sample"]) == (
+        4, 2, 3) and "sinkage_max" in dataset
     assert dataset["input_k_phi"].min() >= 1e6 and dataset["input_k_phi"].max() <= 2e6
     assert (tmp_path / "out" / "heatmap.png").read_bytes()[:4] == b"\x89PNG"
     again = CliRunner().invoke(main, ["sweep", str(spec), "--out", str(tmp_path / "out")])

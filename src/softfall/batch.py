@@ -15,13 +15,55 @@ import pandas as pd
 
 from . import fast
 from .errors import SoftfallInputError
-from .results import FALL_COLUMNS
+from .results import FALL_COLUMNS, LONG_NAMES
 from .rules import RULES, check_table_size
 from .units import split_key
 
 CHOICES = {"force_law": fast.LAWS, "memory": fast.MEMORIES, "soil_change": fast.SOIL_CHANGES}
 NUMERIC = tuple(name for name in fast.PARAMETERS if name not in CHOICES
                 and name not in ("reece_gravity_scaling", "wide_contact_error"))
+#: Each case input: its SI unit (CF-style, ``"1"`` for dimensionless; None for a choice) and
+#: what it is.
+INPUTS = {
+    "sprung_mass": ("kg", "sprung mass"),
+    "unsprung_mass": ("kg", "unsprung mass (the wheel)"),
+    "suspension_stiffness": ("N/m", "suspension stiffness"),
+    "suspension_damping": ("N s/m", "suspension damping"),
+    "gravity": ("m/s^2", "acceleration of gravity"),
+    "radius": ("m", "wheel radius"),
+    "width": ("m", "wheel width"),
+    "drop_height": ("m", "drop height"),
+    "n": ("1", "sinkage exponent"),
+    "k_c": ("N/m^(n+1)", "Bekker cohesive modulus k_c"),
+    "k_phi": ("N/m^(n+2)", "Bekker frictional modulus k_phi"),
+    "cohesion": ("Pa", "cohesion of the soil"),
+    "density": ("kg/m^3", "mass density of the soil"),
+    "diameter_exponent": ("1", "Meirion-Griffith's diameter exponent m (Eq. 6)"),
+    "multipass_k1": ("1", "Senatore-Sandu coefficient k1 (Eqs. 9-10)"),
+    "multipass_k2": ("1", "Senatore-Sandu coefficient k2 (Eqs. 9-10)"),
+    "multipass_k3": ("1", "Senatore-Sandu coefficient k3 (Eqs. 9-10)"),
+    "wong_k0": ("N/m^3", "Wong's unloading modulus k_0 (Eq. 8)"),
+    "wong_kuA": ("N/m^4", "Wong's unloading modulus k_uA (Eq. 8)"),
+    "slip": ("1", "wheel slip"),
+    "t_end": ("s", "end of the run"),
+    "rtol": ("1", "relative tolerance of the integration"),
+    "max_falls": ("1", "most falls simulated"),
+    "force_law": (None, "normal-force law"),
+    "memory": (None, "what the soil remembers between falls"),
+    "soil_change": (None, "soil change with repeated falls"),
+}
+#: What each per-case summary variable of a batch is.
+SUMMARY_LONG_NAMES = {"falls": "number of falls simulated", "termination": "what ended the run",
+                      "error": "error that stopped the run (0: none)",
+                      "warnings": "warnings of the run (bit flags)",
+                      "energy_residual": "energy residual relative to the largest term",
+                      "case": "case number", "fall": "fall number"}
+
+
+def input_attrs(name: str) -> dict:
+    """CF-style attributes of case input `name`: ``units`` (where it has one) and ``long_name``."""
+    unit, long_name = INPUTS[name]
+    return {"long_name": long_name, **({"units": unit} if unit else {})}
 
 
 def case_matrix(base, cases: pd.DataFrame, where: str = "cases") -> np.ndarray:
@@ -149,7 +191,10 @@ def batch_dataset(cases, falls, summary):
     data = {}
     for name, column in FALL_COLUMNS.items():
         if name != "fall":
-            data[name] = (("case", "fall"), values[name], {"units": split_key(column)[1]})
+            unit = split_key(column)[1]
+            data[name] = (("case", "fall"), values[name],
+                          {"units": "1" if unit == "-" else unit,
+                           "long_name": LONG_NAMES[split_key(column)[0]]})
     data["falls"] = ("case", recorded)
     data["termination"] = ("case", summary[:, 1].astype(np.int8),
                            {"flag_values": [0, 1, 2], "flag_meanings": " ".join(fast.TERMINATIONS)})
@@ -159,8 +204,11 @@ def batch_dataset(cases, falls, summary):
     data["warnings"] = ("case", summary[:, 3].astype(np.int8),
                         {"flag_masks": [1, 2, 4], "flag_meanings":
                          "contact_past_45_degrees density_law_extrapolated unloading_line_raised"})
-    data["energy_residual"] = ("case", summary[:, 4])
+    data["energy_residual"] = ("case", summary[:, 4], {"units": "1"})
     coords = {"case": np.arange(len(cases)), "fall": np.arange(1, falls.shape[1] + 1)}
     for column in cases.columns:
-        coords[f"input_{column}"] = ("case", cases[column].to_numpy())
-    return xr.Dataset(data, coords=coords, attrs={"title": "softfall batch of cases"})
+        coords[f"input_{column}"] = ("case", cases[column].to_numpy(), input_attrs(column))
+    dataset = xr.Dataset(data, coords=coords, attrs={"title": "softfall batch of cases"})
+    for name, long_name in SUMMARY_LONG_NAMES.items():
+        dataset[name].attrs["long_name"] = long_name
+    return dataset

@@ -212,7 +212,7 @@ def sweep(spec, out_dir, force):
         task = bar.add_task("cases", total=len(plan.cases))
         dataset = run_sweep(plan, progress=lambda done: bar.update(task, completed=done))
     failed = int((dataset["error"] > 0).sum())
-    console.print(f"{dataset.sizes['case']} cases, {failed} stopped on an error; wrote "
+    console.print(f"{len(plan.cases)} cases, {failed} stopped on an error; wrote "
                   + ", ".join(str(p) for p in plan.targets), highlight=False)
 
 

@@ -1159,37 +1159,32 @@ def check_run_lengths(rows: np.ndarray, where) -> None:
         check_run_length(where(index), float(t_end[index]), float(periods[index]))
 
 
-def _warnings_of(flags: int):
-    """(message, category) of each warning a run's flags stand for (the reference engine words
-    them per fall)."""
-    from .errors import ContactAngleWarning, ExtrapolationWarning, UnloadingLineWarning
+def _line_raised(flags: int, scenario) -> list:
+    """``(message, category)`` of the one warning a run's flags tell that its per-fall table
+    does not (the others come from the table: :func:`softfall.results.fall_warnings`)."""
+    from .errors import UnloadingLineWarning
+    from .results import unloading_line_message
 
-    table = (
-        (WIDE_CONTACT, ContactAngleWarning,
-         "contact half-angle passes 45 deg, where the triangular laws stop holding; "
-         "'bekker-arc' holds to the wheel's radius"),
-        (EXTRAPOLATED, ExtrapolationWarning,
-         f"density outside {DENSITY_LOW:g}-{DENSITY_HIGH:g} kg/m^3, the range taken for the "
-         "density law (Eqs. 13-14): its moduli are an extrapolation"),
-        (LINE_RAISED, UnloadingLineWarning,
-         "Wong's k_A = k_0 + k_uA z_A is too soft at small sinkage for the wheel's unloading "
-         "line to stay under the virgin curve; its slope was raised to the least that does "
-         "(no energy is created)"),
-    )
-    return [(message, category) for flag, category, message in table if flags & flag]
+    if flags & LINE_RAISED:
+        return [(unloading_line_message(scenario.soil.name), UnloadingLineWarning)]
+    return []
 
 
-def raise_for(error: int, scenario) -> None:
-    """Raise the clear error a run's error code stands for."""
+def raise_for(error: int, scenario, falls) -> None:
+    """Raise the clear error a run's error code stands for (`falls`: its per-fall records, the
+    last the fall it stopped in), worded as the reference engine words it."""
     from .errors import SoftfallInputError
-    from .wheel_force import beyond_radius
+    from .wheel_force import beyond_radius, contact_half_angle
 
     if error == 1:
         raise beyond_radius(scenario.wheel.radius, scenario.wheel.radius)
     if error == 2:
+        fall, depth = int(falls[-1, 0]), float(falls[-1, FALL_FIELDS.index("sinkage_max")])
+        angle = math.degrees(float(contact_half_angle(depth, scenario.wheel.radius)))
         raise SoftfallInputError(
-            "contact half-angle passes 45 deg, where the triangular laws stop holding, and "
-            "model.wide_contact = 'error'; 'bekker-arc' holds to the wheel's radius")
+            f"fall {fall}: contact half-angle {angle:.1f} deg passes 45 deg, where the "
+            f"{scenario.options.force_law!r} law stops holding, and model.wide_contact = "
+            "'error'; 'bekker-arc' holds to the wheel's radius")
     if error == 3:
         raise SoftfallInputError(
             f"the run took more than {MAX_STEPS:.3g} integration steps before t_end = "
@@ -1201,8 +1196,6 @@ def raise_for(error: int, scenario) -> None:
 
 def simulate_fast(scenario, samples: int = 4096):
     """The fast engine behind :func:`softfall.simulate` (``engine="fast"``)."""
-    import warnings
-
     import pandas as pd
 
     from .results import STAGES as STAGES_BY_CODE
@@ -1219,10 +1212,7 @@ def simulate_fast(scenario, samples: int = 4096):
         if needed <= samples or error:
             break
         samples = needed + 16
-    raise_for(error, scenario)
-    found = _warnings_of(flags)
-    for message, category in found:
-        warnings.warn(message, category, stacklevel=3)
+    raise_for(error, scenario, falls[:max(count, 1)])
     first = np.zeros((1, len(SAMPLE_FIELDS)))  # the state at first contact
     first[0, 3:5] = scenario.touch_speed
     first[0, 7:9] = SINKAGE, 1
@@ -1237,4 +1227,4 @@ def simulate_fast(scenario, samples: int = 4096):
     })
     table = pd.DataFrame(falls[:count], columns=list(FALL_FIELDS))
     return build_result(scenario, series, table, TERMINATIONS[termination],
-                        [message for message, _ in found], "fast")
+                        _line_raised(flags, scenario), "fast")

@@ -1,7 +1,8 @@
 """``result.plot``: the figures of one result, as pandas' plot accessor gives a DataFrame's.
 
-Each method draws one figure and returns its matplotlib Axes (``axes.figure`` is the Figure: it
-shows itself in a notebook and ``savefig`` writes it). The displacement and force figures are
+Each method draws one figure and returns its matplotlib Axes; ``axes.figure`` is the Figure,
+which ``savefig`` writes and which a notebook shows once matplotlib's inline support is on
+(``%matplotlib inline``, or any import of pyplot). The displacement and force figures are
 those of :mod:`softfall.plots` (the paper's Figs. 10-15), titled after the result's scenario;
 the energy figure is drawn here, as :mod:`softfall.plots` has none for one result.
 """

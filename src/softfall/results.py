@@ -258,13 +258,49 @@ def energy_audit(scenario, series: pd.DataFrame, impact_loss) -> tuple[pd.DataFr
     return frame, float(np.max(np.abs(frame["residual [-]"])))
 
 
-def build_result(scenario, series: pd.DataFrame, falls, termination, warnings, engine):
+def unloading_line_message(soil_name: str) -> str:
+    """The warning of a Wong unloading line whose slope had to be raised (both engines)."""
+    return (f"soil {soil_name!r}: Wong's k_A = k_0 + k_uA z_A is too soft at small sinkage for "
+            "the wheel's unloading line to stay under the virgin curve; its slope was raised to "
+            "the least that does (no energy is created)")
+
+
+def fall_warnings(scenario, falls: pd.DataFrame) -> list:
+    """``(message, category)`` of each fall's warnings, from the per-fall table, so that both
+    engines word them alike: a density outside the density law's range (Eqs. 13-14), and a
+    contact half-angle past 45 degrees under a triangular law, each with its fall and value."""
+    from .errors import ContactAngleWarning, ExtrapolationWarning
+    from .soil_change import DENSITY_LAW_RANGE
+    from .wheel_force import TRIANGULAR_LAWS, TRIANGULAR_VALID_ANGLE, contact_half_angle
+
+    options, radius = scenario.options, scenario.wheel.radius
+    low, high = DENSITY_LAW_RANGE
+    found = []
+    for fall, density, sinkage in falls[["fall", "density", "sinkage_max"]].itertuples(
+            index=False):
+        if options.soil_change == "density-law" and not low <= density <= high:
+            found.append((f"fall {fall}: density {density:.1f} kg/m^3 is outside "
+                          f"{low:g}-{high:g} kg/m^3, the range taken for the density law "
+                          "(Eqs. 13-14): its moduli are an extrapolation", ExtrapolationWarning))
+        angle = float(contact_half_angle(min(sinkage, radius), radius))
+        if options.force_law in TRIANGULAR_LAWS and angle > TRIANGULAR_VALID_ANGLE:
+            found.append((f"fall {fall}: contact half-angle {np.degrees(angle):.1f} deg passes "
+                          f"45 deg, where the {options.force_law!r} law stops holding; "
+                          "'bekker-arc' holds to the wheel's radius", ContactAngleWarning))
+    return found
+
+
+def build_result(scenario, series: pd.DataFrame, falls, termination, warned, engine):
     """Assemble a :class:`SimulationResult` from an engine's samples and fall records.
 
     `series` has the time-series columns plus ``soil_work [J]``, ``damper_work [J]`` and
     ``impact`` (cumulative impact loss [J]); `falls` is a list of dicts or a DataFrame with the
     keys of :data:`FALL_COLUMNS` that engines record (``work_soil_start`` instead of the works).
+    `warned` holds the ``(message, category)`` of warnings the per-fall table cannot tell
+    (:func:`unloading_line_message`); those of :func:`fall_warnings` are added, and all are
+    emitted (as Python warnings, pointing at the caller of :func:`softfall.simulate`) and kept.
     """
+    import warnings
     energy, residual = energy_audit(scenario, series, series.pop("impact"))
     table = pd.DataFrame(falls)
     end_work = list(table["work_soil_start"].iloc[1:]) + [float(energy["soil_work [J]"].iloc[-1])]
@@ -274,9 +310,12 @@ def build_result(scenario, series: pd.DataFrame, falls, termination, warnings, e
     table["work_ratio"] = table["work_soil"] / table["work_triangle"]
     table["dwell_time"] = table["dwell_end"] - table["dwell_start"]
     table["fall"] = table["fall"].astype(int)
+    found = fall_warnings(scenario, table) + list(warned)
+    for message, category in found:
+        warnings.warn(message, category, stacklevel=4)
     table = table[list(FALL_COLUMNS)].rename(columns=FALL_COLUMNS)
-    return SimulationResult(scenario, table, series, energy, termination, residual, warnings,
-                            engine)
+    return SimulationResult(scenario, table, series, energy, termination, residual,
+                            [message for message, _ in found], engine)
 
 
 def _variable_name(table: str, column: str) -> str:

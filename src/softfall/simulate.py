@@ -14,23 +14,17 @@ the position at first contact, velocities [m/s], and the work done on the soil a
 """
 
 import math
-import warnings
 
 import numpy as np
 import pandas as pd
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from .errors import (
-    ContactAngleWarning,
-    ExtrapolationWarning,
-    SoftfallInputError,
-    UnloadingLineWarning,
-)
-from .results import STAGES, SimulationResult, build_result
+from .errors import SoftfallInputError, UnloadingLineWarning
+from .results import STAGES, SimulationResult, build_result, unloading_line_message
 from .rules import check_run_length
 from .scenario import Scenario
-from .soil_change import DENSITY_LAW_RANGE, soil_of_fall
+from .soil_change import soil_of_fall
 from .wheel_force import (
     FORCE_LAWS,
     TRIANGULAR_LAWS,
@@ -80,7 +74,7 @@ class _ReferenceRun:
         self.law = FORCE_LAWS[options.force_law]
         self.memory = options.memory
         self.t_end = scenario.run.t_end
-        self.warnings: list[str] = []
+        self.warnings: list[tuple[str, type]] = []
         self.falls: list[dict] = []
         self.segments: list[tuple] = []
         self.impact_loss = 0.0
@@ -106,18 +100,7 @@ class _ReferenceRun:
         fall_soil = soil_of_fall(self.scenario.soil, fall, wheel.radius, wheel.width, self.g,
                                  options.soil_change, options.slip,
                                  options.reece_gravity_scaling)
-        low, high = DENSITY_LAW_RANGE
-        if options.soil_change == "density-law" and not low <= fall_soil.density <= high:
-            self._warn(f"fall {fall}: density {fall_soil.density:.1f} kg/m^3 is outside "
-                       f"{low:g}-{high:g} kg/m^3, the range taken for the density law "
-                       "(Eqs. 13-14): its moduli are an extrapolation", ExtrapolationWarning)
         return fall_soil
-
-    def _warn(self, message, category):
-        """Record a warning in the result and emit it once."""
-        if message not in self.warnings:
-            self.warnings.append(message)
-            warnings.warn(message, category, stacklevel=4)
 
     def _shortest_period(self):
         """Shortest natural period [s]: the suspension's relative mode or the wheel on the soil
@@ -147,10 +130,9 @@ class _ReferenceRun:
         self.elastic_line, raised = wong_unloading_line(
             self.law, self.fall_soil.contact, z_a, soil.wong_k0, soil.wong_kuA)
         if raised:
-            self._warn(f"soil {soil.name!r}: Wong's k_A = k_0 + k_uA z_A is too soft at small "
-                       "sinkage for the wheel's unloading line to stay under the virgin curve; "
-                       "its slope was raised to the least that does (no energy is created)",
-                       UnloadingLineWarning)
+            warning = (unloading_line_message(soil.name), UnloadingLineWarning)
+            if warning not in self.warnings:  # the table cannot tell it (see build_result)
+                self.warnings.append(warning)
 
     def _rhs_free(self, force):
         m_s, m_us, g, c_s = self.m_s, self.m_us, self.g, self.c_s
@@ -289,15 +271,17 @@ class _ReferenceRun:
         return self.dwell, t, y
 
     def _check_contact_angle(self, depth):
+        """Refuse a contact past 45 degrees under a triangular law with ``wide_contact =
+        'error'`` (with ``'warn'``, :func:`~softfall.results.fall_warnings` words it from the
+        per-fall table)."""
         law = self.scenario.options.force_law
         angle = float(contact_half_angle(depth, self.radius))
-        if law in TRIANGULAR_LAWS and angle > TRIANGULAR_VALID_ANGLE:
-            message = (f"fall {len(self.falls)}: contact half-angle {math.degrees(angle):.1f} deg "
-                       f"passes 45 deg, where the {law!r} law stops holding; 'bekker-arc' holds "
-                       "to the wheel's radius")
-            if self.scenario.options.wide_contact == "error":
-                raise SoftfallInputError(message)
-            self._warn(message, ContactAngleWarning)
+        if (law in TRIANGULAR_LAWS and angle > TRIANGULAR_VALID_ANGLE
+                and self.scenario.options.wide_contact == "error"):
+            raise SoftfallInputError(
+                f"fall {len(self.falls)}: contact half-angle {math.degrees(angle):.1f} deg "
+                f"passes 45 deg, where the {law!r} law stops holding, and model.wide_contact "
+                "= 'error'; 'bekker-arc' holds to the wheel's radius")
 
     def load_rate(self, y):
         """dL/dt with the wheel held: k_s v_s + c_s a_s."""

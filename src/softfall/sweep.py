@@ -16,12 +16,12 @@ import numpy as np
 import pandas as pd
 
 from . import fast
-from .batch import CHOICES, NUMERIC, batch_dataset, case_matrix, run_rows
+from .batch import CHOICES, INPUTS, NUMERIC, batch_dataset, case_matrix, input_attrs, run_rows
 from .errors import SoftfallInputError
 from .outputs import prepare_outputs, write_set
 from .rules import FINITE, NONNEGATIVE, RULES, Rule, check_table_size
 from .scenario import load_scenario
-from .units import read_toml
+from .units import read_text, read_toml
 
 #: Each distribution's parameters and their rules (``low`` <= ``high`` is checked besides).
 DISTRIBUTIONS = {"uniform": {"low": FINITE, "high": FINITE},
@@ -88,10 +88,41 @@ def _table(spec, key, default):
     return value
 
 
+@dataclass(frozen=True)
+class Sweep:
+    """A read and checked sweep spec.
+
+    Attributes
+    ----------
+    base : the base scenario
+    cases : one row per case, grid points in the order of ``itertools.product`` over `grid`,
+        each repeated `samples` times (the random axes' draws)
+    plot : the heatmap's axes (x, y), or None
+    grid : each grid axis and its values, in the spec's order
+    samples : cases per grid point
+    text : the spec's text, as read
+    """
+
+    base: object
+    cases: pd.DataFrame
+    plot: tuple | None
+    grid: dict
+    samples: int
+    text: str
+
+
 def load_sweep(path):
     """Read and check a sweep spec: returns (base scenario, cases DataFrame, plot axes (x, y) or
-    None). Every value is checked by the rules of :mod:`softfall.rules` before a case is made."""
+    None); :func:`read_sweep` gives the rest of what the spec says."""
+    sweep = read_sweep(path)
+    return sweep.base, sweep.cases, sweep.plot
+
+
+def read_sweep(path) -> Sweep:
+    """Read and check a sweep spec (see :class:`Sweep`). Every value is checked by the rules of
+    :mod:`softfall.rules` before a case is made."""
     path = Path(path)
+    text = read_text(path, "sweep spec")
     spec = read_toml(path, "sweep spec")
     known = {"scenario", "axes", "samples", "seed", "plot"}
     for key in spec:
@@ -124,8 +155,8 @@ def load_sweep(path):
     for name, (kind, (a, b)) in random.items():
         draw = {"uniform": rng.uniform, "normal": rng.normal, "lognormal": rng.lognormal}[kind]
         frame[name] = draw(a, b, size=len(points) * samples)
-    return base, frame, _plot_axes(_table(spec, "plot", {"x": None}) if "plot" in spec else None,
-                                   grid)
+    plot = _plot_axes(_table(spec, "plot", {"x": None}) if "plot" in spec else None, grid)
+    return Sweep(base, frame, plot, grid, samples, text)
 
 
 def _plot_axes(plot, grid):
@@ -145,55 +176,134 @@ def _plot_axes(plot, grid):
     return axes
 
 
+def _label(axis: str) -> str:
+    unit = INPUTS[axis][0]
+    return f"{axis} [{unit}]" if unit else axis
+
+
+def _falls_panel(figure, axes, dataset, x, y, other):
+    """Number of falls over (x, y): whole counts on a discrete colour bar; cells where a case
+    ended at ``max_falls`` (capped: more falls would have followed) marked."""
+    from matplotlib import colormaps
+    from matplotlib.colors import BoundaryNorm
+
+    falls = dataset["falls"]
+    if other:
+        falls = falls.quantile(0.5, dim=other, method="lower").drop_vars("quantile")
+    falls = falls.transpose(y, x).to_numpy().astype(int)
+    low, high = int(falls.min()), int(falls.max())
+    bounds = np.arange(low - 0.5, high + 1.5)
+    colours = colormaps["viridis"].resampled(len(bounds) - 1)
+    image = axes.pcolormesh(dataset[x], dataset[y], falls, shading="auto", cmap=colours,
+                            norm=BoundaryNorm(bounds, colours.N))
+    ticks = np.unique(np.linspace(low, high, min(high - low + 1, 11)).round())
+    figure.colorbar(image, ax=axes, ticks=ticks, label="falls [-]")
+    capped = (dataset["termination"] == fast.TERMINATIONS.index("max_falls"))
+    capped = (capped.any(other) if other else capped).transpose(y, x).to_numpy()
+    xs, ys = np.meshgrid(dataset[x], dataset[y])
+    if capped.any():
+        axes.plot(xs[capped], ys[capped], "x", color="w", ms=4, ls="none",
+                  label="capped: a case ended at max_falls")
+        axes.legend(fontsize=8, loc="upper right")
+    summary = "over the other axes: lower median; " if other else ""
+    cap = dataset.attrs.get("max_falls")
+    axes.set(xlabel=_label(x), ylabel=_label(y),
+             title=f"number of falls ({summary}{int(capped.sum())} of {capped.size} cells "
+                   f"capped at max_falls{f' = {cap}' if cap else ''})")
+
+
 def heatmap(dataset, x, y):
-    """Max sinkage of the first fall and the number of falls over two grid axes (mean over the
-    other axes)."""
+    """Max sinkage of the first fall (mean over the other axes) and the number of falls over two
+    grid axes of a sweep's Dataset (see :func:`grid_dataset`)."""
     from matplotlib.figure import Figure
 
-    frame = pd.DataFrame({x: dataset[f"input_{x}"].values, y: dataset[f"input_{y}"].values,
-                          "sinkage": dataset["sinkage_max"].isel(fall=0).values * 1e3,
-                          "falls": dataset["falls"].values})
-    figure = Figure(figsize=(11, 4.2), layout="constrained")
-    for axes, (value, label) in zip(figure.subplots(ncols=2),
-                                    (("sinkage", "max sinkage of fall 1 [mm]"),
-                                     ("falls", "number of falls [-]")), strict=True):
-        table = frame.pivot_table(index=y, columns=x, values=value, aggfunc="mean")
-        image = axes.pcolormesh(table.columns, table.index, table.to_numpy(), shading="auto")
-        axes.set(xlabel=x, ylabel=y, title=label)
-        figure.colorbar(image, ax=axes)
+    dataset = dataset.sortby([x, y])  # cells drawn in increasing order, whatever the spec's
+    other = [dim for dim in dataset["falls"].dims if dim not in (x, y)]
+    sinkage = dataset["sinkage_max"].isel(fall=0) * 1e3
+    sinkage = (sinkage.mean(other) if other else sinkage).transpose(y, x)
+    figure = Figure(figsize=(12, 4.6), layout="constrained")
+    left, right = figure.subplots(ncols=2)
+    image = left.pcolormesh(dataset[x], dataset[y], sinkage.to_numpy(), shading="auto")
+    figure.colorbar(image, ax=left, label="sinkage [mm]")
+    left.set(xlabel=_label(x), ylabel=_label(y),
+             title="max sinkage of fall 1" + (" (mean over the other axes)" if other else ""))
+    _falls_panel(figure, right, dataset, x, y, other)
     return figure
+
+
+def grid_dataset(flat, sweep: Sweep):
+    """The Dataset of a sweep on its grid: the flat ``case`` dimension of
+    :func:`softfall.batch.simulate_many` reshaped into one dimension per grid axis (its values
+    the coordinate, with units) and ``sample`` for the draws of the random axes (kept only
+    where there are several), with the spec's text, the base scenario and softfall's version
+    as attributes."""
+    import json
+    from dataclasses import asdict
+
+    import xarray as xr
+
+    from . import __version__
+
+    dims = [*sweep.grid, "sample"]
+    shape = [*(len(values) for values in sweep.grid.values()), sweep.samples]
+    variables, coords = {}, {}
+    for name, variable in flat.variables.items():
+        if name == "case" or name in (f"input_{axis}" for axis in sweep.grid):
+            continue
+        target = coords if name in flat.coords else variables
+        if variable.dims[:1] != ("case",):
+            target[name] = variable
+            continue
+        values = variable.to_numpy().reshape(*shape, *variable.shape[1:])
+        target[name] = xr.Variable((*dims, *variable.dims[1:]), values, variable.attrs)
+    for axis, values in sweep.grid.items():
+        coords[axis] = (axis, np.asarray(values), input_attrs(axis))
+    coords["sample"] = ("sample", np.arange(sweep.samples), {"long_name": "draw of the "
+                                                             "random axes"})
+    dataset = xr.Dataset(variables, coords=coords)
+    if sweep.samples == 1:
+        dataset = dataset.squeeze("sample", drop=True)
+    dataset.attrs.update(
+        title=f"softfall sweep of {sweep.base.name}", Conventions="CF-1.8",
+        source=f"softfall {__version__}", softfall_version=__version__, spec=sweep.text,
+        **({} if "max_falls" in sweep.cases else {"max_falls": sweep.base.run.max_falls}),
+        scenario=json.dumps(asdict(sweep.base), default=str))
+    return dataset
 
 
 @dataclass(frozen=True)
 class SweepPlan:
     """A checked sweep, ready to run: its cases, their engine rows and where they go."""
 
-    base: object
-    cases: pd.DataFrame
+    sweep: Sweep
     rows: np.ndarray
-    plot: tuple | None
     targets: list
+
+    @property
+    def cases(self) -> pd.DataFrame:
+        return self.sweep.cases
 
 
 def plan_sweep(path, out_dir, force=False) -> SweepPlan:
     """Check everything a sweep needs before any work: its spec, every case, the outputs."""
-    base, cases, plot = load_sweep(path)
-    rows = case_matrix(base, cases, where="sweep case")
-    names = ["sweep.nc"] + (["heatmap.png"] if plot is not None else [])
-    return SweepPlan(base, cases, rows, plot, prepare_outputs(out_dir, names, force))
+    sweep = read_sweep(path)
+    rows = case_matrix(sweep.base, sweep.cases, where="sweep case")
+    names = ["sweep.nc"] + (["heatmap.png"] if sweep.plot is not None else [])
+    return SweepPlan(sweep, rows, prepare_outputs(out_dir, names, force))
 
 
 def run_sweep(plan: SweepPlan, progress=None):
-    """Run a planned sweep; writes ``sweep.nc`` (NetCDF) and, with a plot, ``heatmap.png``, as
-    one set (:func:`softfall.outputs.write_set`). Returns the dataset. `progress`, if given, is
-    called with the number of cases done."""
-    dataset = batch_dataset(plan.cases, *run_rows(plan.rows, progress=progress))
+    """Run a planned sweep; writes ``sweep.nc`` (NetCDF, see :func:`grid_dataset`) and, with a
+    plot, ``heatmap.png``, as one set (:func:`softfall.outputs.write_set`). Returns the dataset.
+    `progress`, if given, is called with the number of cases done."""
+    flat = batch_dataset(plan.cases, *run_rows(plan.rows, progress=progress))
     for column in plan.cases.columns:  # NetCDF wants plain types for coordinates
         if plan.cases[column].dtype == object:
-            dataset[f"input_{column}"] = dataset[f"input_{column}"].astype(str)
+            flat[f"input_{column}"] = flat[f"input_{column}"].astype(str)
+    dataset = grid_dataset(flat, plan.sweep)
     writers = {plan.targets[0]: lambda p: dataset.to_netcdf(p, engine="scipy")}
-    if plan.plot is not None:
-        figure = heatmap(dataset, *plan.plot)
+    if plan.sweep.plot is not None:
+        figure = heatmap(dataset, *plan.sweep.plot)
         writers[plan.targets[1]] = lambda p: figure.savefig(p, dpi=120, format="png")
     plan.targets[0].parent.mkdir(parents=True, exist_ok=True)
     write_set(writers)
