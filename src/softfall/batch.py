@@ -7,8 +7,12 @@ cores (the compiled kernel releases the GIL; a thread pool shares out chunks of 
 time series are not kept.
 """
 
+from __future__ import annotations
+
 import os
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor, as_completed
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
@@ -18,6 +22,11 @@ from .errors import SoftfallInputError
 from .results import FALL_COLUMNS, LONG_NAMES
 from .rules import RULES, check_table_size
 from .units import split_key
+
+if TYPE_CHECKING:
+    import xarray as xr
+
+    from .scenario import Scenario
 
 CHOICES = {"force_law": fast.LAWS, "memory": fast.MEMORIES, "soil_change": fast.SOIL_CHANGES}
 NUMERIC = tuple(name for name in fast.PARAMETERS if name not in CHOICES
@@ -74,12 +83,12 @@ def case_matrix(base, cases: pd.DataFrame, where: str = "cases") -> np.ndarray:
     for column in cases.columns:
         values = cases[column].to_numpy()
         if column in CHOICES:
-            allowed = CHOICES[column]
-            bad = [v for v in pd.unique(values) if v not in allowed]
+            choices = CHOICES[column]
+            bad = [v for v in pd.unique(values) if v not in choices]
             if bad:
                 raise SoftfallInputError(
-                    f"{where}.{column} = {bad[0]!r}: must be one of {', '.join(allowed)}")
-            rows[:, fast.P[column]] = [allowed.index(v) for v in values]
+                    f"{where}.{column} = {bad[0]!r}: must be one of {', '.join(choices)}")
+            rows[:, fast.P[column]] = [choices.index(v) for v in values]
             continue
         if column not in NUMERIC:
             allowed = ", ".join(NUMERIC + tuple(CHOICES))
@@ -114,11 +123,14 @@ def _check_rows(rows, base, where):
 
 def available_cores() -> int:
     """Cores this process may run on."""
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
 
 
-def simulate_many(base, cases, *, workers: int | None = None, chunk_size: int | None = None,
-                  progress=None):
+def simulate_many(base: Scenario, cases: pd.DataFrame | dict, *, workers: int | None = None,
+                  chunk_size: int | None = None,
+                  progress: Callable[[int], object] | None = None) -> xr.Dataset:
     """Run every case (rows of `cases` overriding `base`) on the fast engine, in parallel on
     `workers` threads (default: every available core), `chunk_size` cases at a time (default:
     up to 500, so that a Ctrl-C stops the batch within a fraction of a second).

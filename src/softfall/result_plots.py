@@ -53,8 +53,9 @@ class ResultPlots:
         figure = Figure(figsize=(8.0, 4.2), layout="constrained")
         axes = figure.subplots()
         for column, label in ENERGY_TERMS.items():
+            total = column == "total [J]"
             axes.plot(energy["time [s]"], energy[column], label=label,
-                      **({"color": "k", "lw": 2} if column == "total [J]" else {}))
+                      color="k" if total else None, lw=2 if total else None)
         axes.set(xlabel="time t [s]", ylabel="energy [J]")
         axes.legend(fontsize=8, ncols=2)
         axes.grid(alpha=0.3)

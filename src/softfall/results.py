@@ -7,16 +7,26 @@ files and a NetCDF file, atomically, and refuses to overwrite existing files unl
 summary and draws itself through ``result.plot``.
 """
 
+from __future__ import annotations
+
 import html
 import json
+import os
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
 
 from .outputs import prepare_outputs, write_set
 from .units import split_key
+
+if TYPE_CHECKING:
+    import xarray as xr
+
+    from .result_plots import ResultPlots
+    from .scenario import Scenario
 
 #: Stage codes of the engines and their names in the time series (MODEL.md, the three stages,
 #: and Wong's elastic line).
@@ -122,7 +132,7 @@ class SimulationResult:
     engine : ``"fast"`` or ``"reference"``, the engine that ran it
     """
 
-    scenario: object
+    scenario: Scenario
     falls: pd.DataFrame
     timeseries: pd.DataFrame
     energy: pd.DataFrame
@@ -132,7 +142,7 @@ class SimulationResult:
     engine: str = "fast"
 
     @property
-    def plot(self):
+    def plot(self) -> ResultPlots:
         """Figures of this result, as pandas' ``DataFrame.plot``: ``result.plot.displacements()``,
         ``.force_time()``, ``.force_sinkage()``, ``.energy()``, each returning a matplotlib Axes
         (its ``.figure`` shows in a notebook; ``savefig`` writes it)."""
@@ -165,7 +175,7 @@ class SimulationResult:
                 + (f"<details><summary>warnings</summary><ul>{warnings}</ul></details>"
                    if warnings else "") + "</div>")
 
-    def to_xarray(self):
+    def to_xarray(self) -> xr.Dataset:
         """One xarray Dataset: per-fall variables on ``fall``, series and energy on ``time``.
 
         Every variable has CF-style ``units`` (``"1"`` for dimensionless) and ``long_name``
@@ -211,7 +221,7 @@ class SimulationResult:
         )
         return dataset
 
-    def save(self, out_dir, force: bool = False) -> list[Path]:
+    def save(self, out_dir: str | os.PathLike, force: bool = False) -> list[Path]:
         """Write ``falls.csv``, ``timeseries.csv``, ``energy.csv`` and ``result.nc``.
 
         Refuses, before writing anything, if any of them exists and `force` is false (see
@@ -265,7 +275,7 @@ def unloading_line_message(soil_name: str) -> str:
             "the least that does (no energy is created)")
 
 
-def fall_warnings(scenario, falls: pd.DataFrame) -> list:
+def fall_warnings(scenario, falls: pd.DataFrame) -> list[tuple[str, type[Warning]]]:
     """``(message, category)`` of each fall's warnings, from the per-fall table, so that both
     engines word them alike: a density outside the density law's range (Eqs. 13-14), and a
     contact half-angle past 45 degrees under a triangular law, each with its fall and value."""
@@ -275,7 +285,7 @@ def fall_warnings(scenario, falls: pd.DataFrame) -> list:
 
     options, radius = scenario.options, scenario.wheel.radius
     low, high = DENSITY_LAW_RANGE
-    found = []
+    found: list[tuple[str, type[Warning]]] = []
     for fall, density, sinkage in falls[["fall", "density", "sinkage_max"]].itertuples(
             index=False):
         if options.soil_change == "density-law" and not low <= density <= high:
@@ -340,7 +350,7 @@ def _scenario_of(fields: dict):
 
 def result_from_xarray(dataset) -> SimulationResult:
     """The :class:`SimulationResult` a :meth:`SimulationResult.to_xarray` Dataset holds."""
-    tables = {table: {} for table in TABLES}
+    tables: dict[str, dict[str, np.ndarray]] = {table: {} for table in TABLES}
     for name in [*dataset.coords, *dataset.data_vars]:
         variable = dataset[name]
         table, column = variable.attrs["softfall_table"], variable.attrs["softfall_column"]
@@ -363,7 +373,7 @@ def result_from_xarray(dataset) -> SimulationResult:
         json.loads(attrs["warnings"]), attrs["engine"])
 
 
-def load_result(path) -> SimulationResult:
+def load_result(path: str | os.PathLike) -> SimulationResult:
     """Read a result saved by :meth:`SimulationResult.save` (its folder, or its ``result.nc``).
 
     Every table, the scenario, the termination, the residual and the warnings come back as they

@@ -6,6 +6,7 @@ field is reported with its name, its value and what is allowed. See ``examples/p
 
 import difflib
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -231,7 +232,8 @@ def _read_soil(table, base_dir: Path) -> Soil:
     return with_overrides(pick_soil(set_name, sets), table, "[soil]")
 
 
-def scenario_from_dict(data: dict, base_dir=".", name="scenario") -> Scenario:
+def scenario_from_dict(data: dict, base_dir: str | os.PathLike = ".",
+                       name: str = "scenario") -> Scenario:
     """Build a checked :class:`Scenario` from the tables of a scenario TOML file."""
     base_dir = Path(base_dir)
     unknown_fields(data, set(_SECTIONS), "scenario")
@@ -286,7 +288,7 @@ def scenario_from_dict(data: dict, base_dir=".", name="scenario") -> Scenario:
     )
 
 
-def load_scenario(path) -> Scenario:
+def load_scenario(path: str | os.PathLike) -> Scenario:
     """Read and check a scenario TOML file; soil files it names are relative to it."""
     path = Path(path)
     data = read_toml(path, "scenario")

@@ -6,6 +6,7 @@ form and name them in a scenario (``[soil] file = ...``) or with ``softfall soil
 """
 
 import difflib
+import os
 from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
@@ -104,7 +105,7 @@ def soil_from_table(name: str, table: dict, source: str = "", where: str = "") -
     return Soil(name=name, source=text.pop("source", source), moduli=moduli, **text, **values)
 
 
-def load_soil_file(path) -> dict[str, Soil]:
+def load_soil_file(path: str | os.PathLike) -> dict[str, Soil]:
     """Read every soil set of a TOML file (top-level ``source`` string, one table per set)."""
     path = Path(path)
     data = read_toml(path, "soil file")
@@ -122,7 +123,8 @@ def load_soil_file(path) -> dict[str, Soil]:
 def builtin_soils() -> dict[str, Soil]:
     """All soil sets shipped with softfall, by name."""
     sets: dict[str, Soil] = {}
-    for entry in sorted(resources.files("softfall").joinpath("data/soils").iterdir()):
+    folder = resources.files("softfall").joinpath("data/soils")
+    for entry in sorted(folder.iterdir(), key=lambda entry: entry.name):
         if entry.name.endswith(".toml"):
             with resources.as_file(entry) as path:
                 sets.update(load_soil_file(path))

@@ -7,10 +7,15 @@ of the log) are drawn ``samples`` times per grid point from ``seed``. Axis names
 fast engine's parameters in SI (see :mod:`softfall.batch`). See ``examples/sweep.toml``.
 """
 
+from __future__ import annotations
+
 import itertools
 import math
+import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
@@ -20,8 +25,12 @@ from .batch import CHOICES, INPUTS, NUMERIC, batch_dataset, case_matrix, input_a
 from .errors import SoftfallInputError
 from .outputs import prepare_outputs, write_set
 from .rules import FINITE, NONNEGATIVE, RULES, Rule, check_table_size
-from .scenario import load_scenario
+from .scenario import Scenario, load_scenario
 from .units import read_text, read_toml
+
+if TYPE_CHECKING:
+    import xarray as xr
+    from matplotlib.figure import Figure
 
 #: Each distribution's parameters and their rules (``low`` <= ``high`` is checked besides).
 DISTRIBUTIONS = {"uniform": {"low": FINITE, "high": FINITE},
@@ -103,10 +112,10 @@ class Sweep:
     text : the spec's text, as read
     """
 
-    base: object
+    base: Scenario
     cases: pd.DataFrame
-    plot: tuple | None
-    grid: dict
+    plot: tuple[str, str] | None
+    grid: dict[str, list]
     samples: int
     text: str
 
@@ -118,7 +127,7 @@ def load_sweep(path):
     return sweep.base, sweep.cases, sweep.plot
 
 
-def read_sweep(path) -> Sweep:
+def read_sweep(path: str | os.PathLike) -> Sweep:
     """Read and check a sweep spec (see :class:`Sweep`). Every value is checked by the rules of
     :mod:`softfall.rules` before a case is made."""
     path = Path(path)
@@ -153,7 +162,7 @@ def read_sweep(path) -> Sweep:
     frame = pd.DataFrame([dict(zip(grid, point, strict=True)) for point in points
                           for _ in range(samples)])
     for name, (kind, (a, b)) in random.items():
-        draw = {"uniform": rng.uniform, "normal": rng.normal, "lognormal": rng.lognormal}[kind]
+        draw = getattr(rng, kind)  # uniform(low, high), normal(mean, sd), lognormal(mean, sigma)
         frame[name] = draw(a, b, size=len(points) * samples)
     plot = _plot_axes(_table(spec, "plot", {"x": None}) if "plot" in spec else None, grid)
     return Sweep(base, frame, plot, grid, samples, text)
@@ -212,7 +221,7 @@ def _falls_panel(figure, axes, dataset, x, y, other):
                    f"capped at max_falls{f' = {cap}' if cap else ''})")
 
 
-def heatmap(dataset, x, y):
+def heatmap(dataset: xr.Dataset, x: str, y: str) -> Figure:
     """Max sinkage of the first fall (mean over the other axes) and the number of falls over two
     grid axes of a sweep's Dataset (see :func:`grid_dataset`)."""
     from matplotlib.figure import Figure
@@ -231,7 +240,7 @@ def heatmap(dataset, x, y):
     return figure
 
 
-def grid_dataset(flat, sweep: Sweep):
+def grid_dataset(flat: xr.Dataset, sweep: Sweep) -> xr.Dataset:
     """The Dataset of a sweep on its grid: the flat ``case`` dimension of
     :func:`softfall.batch.simulate_many` reshaped into one dimension per grid axis (its values
     the coordinate, with units) and ``sample`` for the draws of the random axes (kept only
@@ -246,16 +255,18 @@ def grid_dataset(flat, sweep: Sweep):
 
     dims = [*sweep.grid, "sample"]
     shape = [*(len(values) for values in sweep.grid.values()), sweep.samples]
-    variables, coords = {}, {}
-    for name, variable in flat.variables.items():
-        if name == "case" or name in (f"input_{axis}" for axis in sweep.grid):
+    variables: dict[str, object] = {}
+    coords: dict[str, object] = {}
+    for key, variable in flat.variables.items():
+        name = str(key)
+        if name == "case" or name in [f"input_{axis}" for axis in sweep.grid]:
             continue
         target = coords if name in flat.coords else variables
         if variable.dims[:1] != ("case",):
             target[name] = variable
             continue
-        values = variable.to_numpy().reshape(*shape, *variable.shape[1:])
-        target[name] = xr.Variable((*dims, *variable.dims[1:]), values, variable.attrs)
+        cells = variable.to_numpy().reshape(*shape, *variable.shape[1:])
+        target[name] = xr.Variable((*dims, *variable.dims[1:]), cells, variable.attrs)
     for axis, values in sweep.grid.items():
         coords[axis] = (axis, np.asarray(values), input_attrs(axis))
     coords["sample"] = ("sample", np.arange(sweep.samples), {"long_name": "draw of the "
@@ -277,14 +288,15 @@ class SweepPlan:
 
     sweep: Sweep
     rows: np.ndarray
-    targets: list
+    targets: list[Path]
 
     @property
     def cases(self) -> pd.DataFrame:
         return self.sweep.cases
 
 
-def plan_sweep(path, out_dir, force=False) -> SweepPlan:
+def plan_sweep(path: str | os.PathLike, out_dir: str | os.PathLike,
+               force: bool = False) -> SweepPlan:
     """Check everything a sweep needs before any work: its spec, every case, the outputs."""
     sweep = read_sweep(path)
     rows = case_matrix(sweep.base, sweep.cases, where="sweep case")
@@ -292,7 +304,7 @@ def plan_sweep(path, out_dir, force=False) -> SweepPlan:
     return SweepPlan(sweep, rows, prepare_outputs(out_dir, names, force))
 
 
-def run_sweep(plan: SweepPlan, progress=None):
+def run_sweep(plan: SweepPlan, progress: Callable[[int], object] | None = None) -> xr.Dataset:
     """Run a planned sweep; writes ``sweep.nc`` (NetCDF, see :func:`grid_dataset`) and, with a
     plot, ``heatmap.png``, as one set (:func:`softfall.outputs.write_set`). Returns the dataset.
     `progress`, if given, is called with the number of cases done."""
@@ -301,7 +313,8 @@ def run_sweep(plan: SweepPlan, progress=None):
         if plan.cases[column].dtype == object:
             flat[f"input_{column}"] = flat[f"input_{column}"].astype(str)
     dataset = grid_dataset(flat, plan.sweep)
-    writers = {plan.targets[0]: lambda p: dataset.to_netcdf(p, engine="scipy")}
+    writers: dict[Path, Callable[[Path], object]] = {
+        plan.targets[0]: lambda p: dataset.to_netcdf(p, engine="scipy")}
     if plan.sweep.plot is not None:
         figure = heatmap(dataset, *plan.sweep.plot)
         writers[plan.targets[1]] = lambda p: figure.savefig(p, dpi=120, format="png")
