@@ -1,4 +1,5 @@
-"""The ``softfall`` command line: ``run`` a scenario, list ``soils``.
+"""The ``softfall`` command line: ``run`` a scenario, reproduce the ``paper``, ``sweep`` many
+cases, ``fit`` soil parameters to plate tests, ``synth-bevameter`` readings, list ``soils``.
 
 Bad input exits with status 2 and one line naming the field, the value and what is allowed;
 outputs are never overwritten without ``--force``.
@@ -95,7 +96,10 @@ class OneLineGroup(click.Group):
 @click.group(cls=OneLineGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="softfall")
 def main():
-    """Predict what happens when a rover's wheel falls onto soft soil, again and again."""
+    """Predict what happens when a rover's wheel falls onto soft soil, again and again.
+
+    Run 'softfall COMMAND --help' for a command's options.
+    """
 
 
 def load_fast_engine() -> None:
@@ -124,13 +128,13 @@ def fall_table(falls, title: str) -> Table:
     return table
 
 
-@main.command()
+@main.command(short_help="Simulate a scenario; print and save its falls.")
 @click.argument("scenario", type=click.Path(path_type=Path))
 @click.option("--out", "out_dir", type=click.Path(path_type=Path),
               help="Folder to write falls.csv, timeseries.csv, energy.csv and result.nc into.")
 @click.option("--force", is_flag=True, help="Overwrite existing output files.")
 @click.option("--engine", type=click.Choice(["fast", "reference"]), default="fast",
-              show_default=True, help="the compiled fast engine or the scipy reference engine.")
+              show_default=True, help="The compiled fast engine or the scipy reference engine.")
 @clean_errors
 def run(scenario, out_dir, force, engine):
     """Simulate SCENARIO (a TOML file) and print the per-fall table and the energy residual."""
@@ -159,7 +163,7 @@ def run(scenario, out_dir, force, engine):
         console.print("wrote " + ", ".join(str(p) for p in written), highlight=False)
 
 
-@main.command()
+@main.command(short_help="Reproduce the paper in one report.")
 @click.option("--scenario", "scenario_path", type=click.Path(path_type=Path),
               default=Path(__file__).resolve().parent / "data" / "scenarios" / "paper.toml",
               show_default="the bundled examples/paper.toml",
@@ -193,7 +197,7 @@ def paper(scenario_path, out_dir, force):
                   f"data of every figure and table under {out_dir}", highlight=False)
 
 
-@main.command()
+@main.command(short_help="Run a sweep of many cases.")
 @click.argument("spec", type=click.Path(path_type=Path))
 @click.option("--out", "out_dir", type=click.Path(path_type=Path), default=Path("sweep-out"),
               show_default=True, help="Folder to write sweep.nc and heatmap.png into.")
@@ -216,7 +220,7 @@ def sweep(spec, out_dir, force):
                   + ", ".join(str(p) for p in plan.targets), highlight=False)
 
 
-@main.command()
+@main.command(short_help="Fit soil parameters to plate-sinkage tests.")
 @click.argument("data", type=click.Path(path_type=Path))
 @click.option("--model", type=click.Choice(["bekker", "upadhyaya", "reece", "wong", "all"]),
               default="bekker", show_default=True, help="What to fit (Bekker always is).")
@@ -267,7 +271,7 @@ def fit(data, model, out_dir, cohesion, unit_weight, force):
     console.print("wrote " + ", ".join(str(t) for t in targets), highlight=False)
 
 
-@main.command("synth-bevameter")
+@main.command("synth-bevameter", short_help="Write synthetic plate-sinkage readings.")
 @click.option("--soil", "soil_name", default="lete-sand", show_default=True,
               help="Built-in soil set to generate readings from.")
 @click.option("--sizes", default="0.05,0.2", show_default=True,
@@ -275,12 +279,14 @@ def fit(data, model, out_dir, cohesion, unit_weight, force):
 @click.option("--circular", is_flag=True, help="Circular plates (sizes are diameters).")
 @click.option("--noise", type=float, default=0.03, show_default=True,
               help="Relative (lognormal) noise on pressure.")
-@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--seed", type=int, default=0, show_default=True,
+              help="Seed of the noise's random draws.")
 @click.option("--unload-at", default="", help="Sinkages [m] to unload and reload at, "
               "comma-separated (needs --k0 and --kua).")
 @click.option("--k0", type=float, default=None, help="Wong's k_0 [N/m^3] for the unloading.")
 @click.option("--kua", type=float, default=None, help="Wong's k_uA [N/m^4] for the unloading.")
-@click.option("--out", "out_file", type=click.Path(path_type=Path), required=True)
+@click.option("--out", "out_file", type=click.Path(path_type=Path), required=True,
+              help="CSV file to write the readings into.")
 @click.option("--force", is_flag=True, help="Overwrite an existing file.")
 @clean_errors
 def synth_bevameter(soil_name, sizes, circular, noise, seed, unload_at, k0, kua, out_file,
@@ -321,7 +327,7 @@ def _numbers(option: str, text: str, rule) -> list[float]:
     return [rule.check(option, value) for value in values]
 
 
-@main.command()
+@main.command(short_help="List soil parameter sets and their sources.")
 @click.option("--file", "soil_file", type=click.Path(path_type=Path),
               help="List the sets of this soil file instead of the built-in ones.")
 @clean_errors
