@@ -41,7 +41,9 @@ def test_html_repr_is_a_table_with_the_warnings(result):
     assert page.startswith("<div>") and page.endswith("</div>")
     assert page.count("<tr") == 1 + 3  # header and three falls
     assert "engine fast" in page and "<details>" in page
-    assert "density outside" in page  # the warning, escaped text
+    assert result.warnings
+    for message in result.warnings:  # each warning, as escaped text
+        assert message.replace("'", "&#x27;") in page
     assert len(page) < 4000
 
 
