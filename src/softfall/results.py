@@ -145,29 +145,28 @@ class SimulationResult:
     def plot(self) -> ResultPlots:
         """Figures of this result, as pandas' ``DataFrame.plot``: ``result.plot.displacements()``,
         ``.force_time()``, ``.force_sinkage()``, ``.energy()``, each returning a matplotlib Axes
-        (its ``.figure`` shows in a notebook; ``savefig`` writes it)."""
+        (see :mod:`softfall.result_plots`)."""
         from .result_plots import ResultPlots
 
         return ResultPlots(self)
 
     def _summary(self) -> str:
-        name = getattr(self.scenario, "name", "scenario")
-        return (f"SimulationResult of {name!r}: engine {self.engine}, {len(self.falls)} falls, "
-                f"ended by {self.termination}, energy residual {self.energy_residual:.2e}, "
-                f"{len(self.warnings)} warning(s)")
+        return (f"SimulationResult of {self.scenario.name!r}: engine {self.engine}, "
+                f"{len(self.falls)} falls, ended by {self.termination}, energy residual "
+                f"{self.energy_residual:.2e}, {len(self.warnings)} warning(s)")
+
+    def _first_falls(self) -> pd.DataFrame:
+        return self.falls[list(SUMMARY_COLUMNS)].head(SHOWN_FALLS)
 
     def __repr__(self) -> str:
-        shown = self.falls[[c for c in FALL_COLUMNS.values() if c in SUMMARY_COLUMNS]]
         more = len(self.falls) - SHOWN_FALLS
-        text = shown.head(SHOWN_FALLS).to_string(index=False, float_format="{:.4g}".format)
+        text = self._first_falls().to_string(index=False, float_format="{:.4g}".format)
         return (f"{self._summary()}\n{text}" + (f"\n... {more} more falls" if more > 0 else "")
                 + "\n(result.falls, .timeseries, .energy: DataFrames; .to_xarray(); .plot)")
 
     def _repr_html_(self) -> str:
-        shown = self.falls[[c for c in FALL_COLUMNS.values() if c in SUMMARY_COLUMNS]]
         more = len(self.falls) - SHOWN_FALLS
-        table = shown.head(SHOWN_FALLS).to_html(index=False, float_format="{:.4g}".format,
-                                                border=0)
+        table = self._first_falls().to_html(index=False, float_format="{:.4g}".format, border=0)
         warnings = "".join(f"<li>{html.escape(w)}</li>" for w in self.warnings)
         return (f"<div><p><b>{html.escape(self._summary())}</b></p>{table}"
                 + (f"<p>... {more} more falls (<code>result.falls</code>)</p>" if more > 0
@@ -213,7 +212,7 @@ class SimulationResult:
                       "softfall_column": "fall"}),
             "time": time})
         dataset.attrs.update(
-            title=f"softfall simulation of {getattr(self.scenario, 'name', 'scenario')}",
+            title=f"softfall simulation of {self.scenario.name}",
             Conventions="CF-1.8", source=f"softfall {__version__}", engine=self.engine,
             termination=self.termination, energy_residual=self.energy_residual,
             warnings=json.dumps(self.warnings),
