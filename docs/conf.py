@@ -3,7 +3,9 @@
 Why Sphinx with the PyData theme: it is what softfall's neighbours (pvlib, PyBaMM, xarray) use,
 so their users find the same layout; autodoc with napoleon reads the numpydoc docstrings the
 code already has, sphinx-click documents the command line from click itself, and myst-nb reads
-the Markdown pages and renders the example notebooks (executed by the test suite, not here).
+the Markdown pages and runs and renders the example notebooks (so the test that builds these
+pages, tests/test_docs.py, is also the one that runs the notebooks: a notebook that fails fails
+the build).
 Build: ``sphinx-build -W --keep-going -b html docs docs/_build/html``.
 """
 
@@ -31,7 +33,9 @@ source_suffix = {".md": "myst-nb", ".ipynb": "myst-nb"}
 exclude_patterns = ["_build", "README.md"]
 myst_enable_extensions = ["dollarmath", "colon_fence"]
 myst_heading_anchors = 3
-nb_execution_mode = "off"  # tests/test_notebooks.py runs every notebook
+nb_execution_mode = "force"  # every build runs every notebook (a few seconds each)
+nb_execution_raise_on_error = True
+nb_execution_timeout = 300
 
 autodoc_member_order = "bysource"
 autodoc_typehints = "description"

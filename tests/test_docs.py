@@ -1,4 +1,5 @@
-"""The documentation builds with warnings as errors (a broken reference or docstring fails)."""
+"""The documentation builds with warnings as errors (a broken reference or docstring fails), and
+runs the example notebooks of examples/notebooks/ as it does (a failing cell fails the build)."""
 
 import subprocess
 import sys
@@ -26,7 +27,12 @@ def test_docs_build_without_warnings(tmp_path):
     soils = (out / "soils.html").read_text(encoding="utf-8")
     for name, soil in softfall.builtin_soils().items():  # the table is made from the package
         assert name in soils and soil.source.split()[0] in soils, name
-    for notebook in (ROOT / "examples" / "notebooks").glob("*.ipynb"):
-        assert (out / "_generated" / "notebooks" / f"{notebook.stem}.html").is_file()
+    notebooks = sorted((ROOT / "examples" / "notebooks").glob("*.ipynb"))
+    assert len(notebooks) == 3
+    for notebook in notebooks:
+        page = (out / "_generated" / "notebooks" / f"{notebook.stem}.html").read_text(
+            encoding="utf-8")
+        assert "<img" in page, f"{notebook.stem}: no figure was drawn"  # outputs rendered
+        assert "output traceback" not in page and "Traceback" not in page, notebook.stem
     started = (out / "getting-started.html").read_text(encoding="utf-8")
     assert "The first reproduces the paper" in started  # the README's Quickstart
