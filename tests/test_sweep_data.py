@@ -102,7 +102,7 @@ def test_heatmap_has_units_a_discrete_colour_bar_and_marks_capped_cells(tmp_path
     dataset = run_sweep(plan_sweep(spec, tmp_path / "out"))
     figure = heatmap(dataset, "drop_height", "max_falls")
     sinkage, falls, *bars = figure.axes
-    assert sinkage.get_xlabel() == "drop_height [m]" and falls.get_ylabel() == "max_falls [1]"
+    assert sinkage.get_xlabel() == "drop_height [m]" and falls.get_ylabel() == "max_falls [-]"
     falls_bar = next(bar for bar in bars if bar.get_ylabel() == "falls [-]")
     ticks = falls_bar.get_yticks()
     np.testing.assert_array_equal(ticks, np.round(ticks))  # whole counts

@@ -186,8 +186,9 @@ def _plot_axes(plot, grid):
 
 
 def _label(axis: str) -> str:
+    """``"name [unit]"`` of a grid axis, ``[-]`` if it is dimensionless (CF's ``"1"``)."""
     unit = INPUTS[axis][0]
-    return f"{axis} [{unit}]" if unit else axis
+    return f"{axis} [{'-' if unit == '1' else unit}]" if unit else axis
 
 
 def _falls_panel(figure, axes, dataset, x, y, other):
