@@ -350,9 +350,10 @@ def soils(soil_file):
     console.print(table)
 
 
-@main.command()
+@main.command(short_help="Explore a scenario live in the browser.")
 @click.argument("scenario", type=click.Path(path_type=Path), required=False)
-@click.option("--port", type=int, default=5006, show_default=True)
+@click.option("--port", type=int, default=5006, show_default=True,
+              help="Port to serve the page on.")
 @click.option("--address", default="127.0.0.1", show_default=True,
               help="Where to listen; 0.0.0.0 serves other machines too (with --allow-origin).")
 @click.option("--allow-origin", "allow_origins", multiple=True, metavar="HOST:PORT",
