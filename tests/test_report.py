@@ -59,7 +59,7 @@ def test_html_is_self_contained_and_markdown_has_no_nan(built_report):
 def test_density_warning_is_shown_at_the_top_and_beside_fig_8(built_report):
     # The reduced paper case reaches 1767 kg/m^3 at fall 4 (inside 1500-1800): no fall is
     # extrapolated in it, but the warning machinery must show what the runs raised: the
-    # SCM B1 run under the triangular law passes a 45 degree contact angle (one wording for
+    # SCM B1 validation run (triangular-exact) passes a 45 degree contact angle (one wording for
     # both engines: the fall and the angle).
     html, _ = built_report
     text = html.read_text()
