@@ -1,0 +1,379 @@
+"""Mutation check: does the test suite notice wrong physics?
+
+Each mutation below changes one physical rule or one sign or exponent of one of the paper's
+equations, as a text substitution in a copy of the project (src, tests, examples,
+pyproject.toml in a temporary folder). The copy's package is imported through PYTHONPATH, with
+its own numba cache, and the tests chosen for the mutation run there with ``pytest -x``. A
+mutation whose pattern is not found (as often as stated) stops the check: it would test
+nothing. Prints a table of caught and survived mutations, with the test that caught each.
+
+    python tools/mutation_check.py                  # every mutation (about an hour)
+    python tools/mutation_check.py --list           # the mutations and their tests
+    python tools/mutation_check.py --only fast-triangle-factor eq2-bekker-b
+
+A mutation of the fast engine (``src/softfall/fast.py``) recompiles it, about a minute; the
+others share one compiled, unmutated engine. Not part of CI; run it before changing the tests
+that guard the physics. Exit status 1 if any mutation survived or a run went wrong.
+"""
+
+import argparse
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+COPIED = ("src", "tests", "examples", "pyproject.toml")
+
+FAST, REFERENCE = "src/softfall/fast.py", "src/softfall/simulate.py"
+WHEEL, SOIL = "src/softfall/wheel_force.py", "src/softfall/soil_change.py"
+PLATE, FIT, RESULTS = "src/softfall/pressure_sinkage.py", "src/softfall/fit.py", \
+    "src/softfall/results.py"
+
+#: Test files run for each kind of mutation, the purpose-written checks first.
+THROUGH_SIMULATION = ["tests/test_physics_checks.py", "tests/test_simulate.py"]
+SOIL_TESTS = ["tests/test_physics_checks.py", "tests/test_soil_change.py"]
+WHEEL_TESTS = ["tests/test_physics_checks.py", "tests/test_wheel_force.py"]
+PLATE_TESTS = ["tests/test_pressure_sinkage.py", "tests/test_fit.py"]
+
+
+@dataclass(frozen=True)
+class Mutation:
+    """`name`: what is wrong; `edits`: (file, pattern, replacement, times the pattern occurs)."""
+
+    name: str
+    what: str
+    edits: tuple
+    tests: tuple
+
+
+def _m(name, what, edits, tests):
+    return Mutation(name, what, tuple(edits), tuple(tests))
+
+
+MUTATIONS = [
+    # --- the issue's list ------------------------------------------------------------------
+    _m("fast-gravity-scaling-dropped", "Reece's gravity scaling of k_phi dropped (fast engine)",
+       [(FAST, "k_phi *= gravity / STANDARD_GRAVITY", "k_phi *= 1.0", 1)], THROUGH_SIMULATION),
+    _m("fast-diameter-half-m", "Eq. 6/22: (2r)^m -> (2r)^(m/2) (fast engine)",
+       [(FAST, "(2.0 * radius) ** p[13]", "(2.0 * radius) ** (p[13] / 2)", 1)],
+       THROUGH_SIMULATION),
+    _m("fast-dwell-sinks-at-1.5-fmax", "dwell: sinks again only above 1.5 F_max (fast engine)",
+       [(FAST, "ga[1] = _event_value(2, y, p, force_max,",
+         "ga[1] = _event_value(2, y, p, 1.5 * force_max,", 1),
+        (FAST, "gb[1] = _event_value(2, probe, p, force_max,",
+         "gb[1] = _event_value(2, probe, p, 1.5 * force_max,", 1),
+        (FAST, "level = -LOAD_TOLERANCE * weight if candidate == 0 else force_max",
+         "level = -LOAD_TOLERANCE * weight if candidate == 0 else (1.5 * force_max if "
+         "candidate == 1 else force_max)", 1)], THROUGH_SIMULATION),
+    _m("reference-dwell-sinks-at-1.5-fmax",
+       "dwell: sinks again only above 1.5 F_max (reference engine)",
+       [(REFERENCE, "self.load(y) - force_max", "self.load(y) - 1.5 * force_max", 2)],
+       THROUGH_SIMULATION),
+    _m("fast-rest-without-damper-term", "rest bound sqrt(2 E k_s), without c_s^2/m_s (fast)",
+       [(FAST, "(p[2] + p[3] ** 2 / p[0])", "(p[2])", 1)], THROUGH_SIMULATION),
+    _m("reference-rest-without-damper-term",
+       "rest bound sqrt(2 E k_s), without c_s^2/m_s (reference engine)",
+       [(REFERENCE, "self.k_s + self.c_s**2 / self.m_s", "self.k_s", 1)], THROUGH_SIMULATION),
+    _m("triangle-factor-sqrt2", "Eq. 19: f = 1.4286 -> sqrt(2) (both engines)",
+       [(FAST, "TRIANGLE_FACTOR = 1.4286", "TRIANGLE_FACTOR = 1.4142135623730951", 1),
+        (WHEEL, "TRIANGLE_FACTOR = 1.4286", "TRIANGLE_FACTOR = 1.4142135623730951", 1)],
+       THROUGH_SIMULATION),
+    # --- fast engine: Eqs. 2, 6-14, 17-18, 22-27, 31 and the model's rules ---------------------
+    _m("fast-eq2-kc-times-b", "Eq. 2/20: k_c/b -> k_c b in the bottom pressure (fast)",
+       [(FAST, "pressure_coefficient = (k_c / width + k_phi) * diameter",
+         "pressure_coefficient = (k_c * width + k_phi) * diameter", 1)], THROUGH_SIMULATION),
+    _m("fast-eq7-line-sign", "Eq. 7: F_A - S (z_A - z) -> F_A + S (z_A - z) (fast)",
+       [(FAST, "max(0.0, line[1] - line[2] * (line[0] - z_us))",
+         "max(0.0, line[1] + line[2] * (line[0] - z_us))", 1)], THROUGH_SIMULATION),
+    _m("fast-eq8-kuA-over-zA", "Eq. 8: k_0 + k_uA z_A -> k_0 + k_uA / z_A (fast)",
+       [(FAST, "(p[17] + p[18] * z_a)", "(p[17] + p[18] / z_a)", 1)], THROUGH_SIMULATION),
+    _m("fast-wong-raise-dropped", "Wong's line: slope raising rule dropped (fast)",
+       [(FAST, "floor = max(f_a / z_a, tangent_a)", "floor = 0.0 * tangent_a", 1)],
+       THROUGH_SIMULATION),
+    _m("fast-eq9-k3-sign", "Eqs. 9-12: + k_3 n_p -> - k_3 n_p (fast)",
+       [(FAST, "factor = 1.0 + slip_term + p[16] * previous",
+         "factor = 1.0 + slip_term - p[16] * previous", 1)], THROUGH_SIMULATION),
+    _m("fast-eq9-slip-k1-exponent", "Eqs. 9-10: exp(-i_p/k_1) -> exp(-i_p k_1) (fast)",
+       [(FAST, "math.exp(-p[19] / p[14])", "math.exp(-p[19] * p[14])", 1)], THROUGH_SIMULATION),
+    _m("fast-eq9-slip-on-first-fall", "slip term applied to the untouched soil too (fast)",
+       [(FAST, "if previous > 0 else 0.0", "if previous >= 0 else 0.0", 1)], THROUGH_SIMULATION),
+    _m("fast-eq11-cohesion-unchanged", "Eq. 12: cohesion not compacted (fast)",
+       [(FAST, "cohesion = p[11] * factor", "cohesion = p[11]", 1)], THROUGH_SIMULATION),
+    _m("fast-eq13-sign", "Eq. 13: - 297.7516 rho^2 -> + 297.7516 rho^2 (fast)",
+       [(FAST, "(54.1103 * rho - 297.7516)", "(54.1103 * rho + 297.7516)", 1)],
+       THROUGH_SIMULATION),
+    _m("fast-eq14-sign", "Eq. 14: - 20.5060 rho^2 -> + 20.5060 rho^2 (fast)",
+       [(FAST, "(6.7547 * rho - 20.5060)", "(6.7547 * rho + 20.5060)", 1)], THROUGH_SIMULATION),
+    _m("fast-eq13-density-unit", "Eqs. 13-14: density in kg/m^3 / 1000 -> / 100 (fast)",
+       [(FAST, "rho = density / 1000.0", "rho = density / 100.0", 1)], THROUGH_SIMULATION),
+    _m("fast-eq31-exponent", "Eq. 31: u_c = g0 10^(2(1+n)) -> g0 10^(1+n) (fast)",
+       [(FAST, "* STANDARD_GRAVITY * 10.0 ** (2.0 * (1.0 + n))",
+         "* STANDARD_GRAVITY * 10.0 ** (1.0 + n)", 1)], THROUGH_SIMULATION),
+    _m("fast-eq31-phi-exponent", "Eq. 31: u_phi = g0 10^(2(2+n)) -> g0 10^(2(2-n)) (fast)",
+       [(FAST, "* STANDARD_GRAVITY * 10.0 ** (2.0 * (2.0 + n))",
+         "* STANDARD_GRAVITY * 10.0 ** (2.0 * (2.0 - n))", 1)], THROUGH_SIMULATION),
+    _m("fast-eq17-exponent", "Eq. 17: 2 b S_m s / theta_1 -> 2 b S_m s theta_1 (fast)",
+       [(FAST, "_power(s, n + 1.0) / theta_1", "_power(s, n + 1.0) * theta_1", 1)],
+       THROUGH_SIMULATION),
+    _m("fast-eq18-half-angle", "Eq. 18: theta_1 = acos(1 - s/r) -> acos(1 - s/(2r)) (fast)",
+       [(FAST, "math.acos(1.0 - min(s, radius) / radius)",
+         "math.acos(1.0 - min(s, radius) / (2.0 * radius))", 1)], THROUGH_SIMULATION),
+    _m("fast-eq22-sqrt-r", "Eq. 22: sqrt(r) -> r in G (fast)",
+       [(FAST, "TRIANGLE_FACTOR * math.sqrt(radius) * diameter",
+         "TRIANGLE_FACTOR * radius * diameter", 1)], THROUGH_SIMULATION),
+    _m("fast-eq23-b-exponent", "Eq. 23: k_c + b k_phi -> k_c + k_phi (fast)",
+       [(FAST, "diameter * (k_c + width * k_phi)", "diameter * (k_c + k_phi)", 1)],
+       THROUGH_SIMULATION),
+    _m("fast-eq24-exponent", "Eq. 24: s^(n+1/2) -> s^(n+1) (fast)",
+       [(FAST, "return k_z * _power(s, n + 0.5)", "return k_z * _power(s, n + 1.0)", 1)],
+       THROUGH_SIMULATION),
+    _m("fast-arc-pressure-exponent", "arc law: p ~ (depth)^n -> (depth)^(n+1) (fast)",
+       [(FAST, "_power(radius * smooth, n) * math.cos", "_power(radius * smooth, n + 1.0) * "
+         "math.cos", 1)], THROUGH_SIMULATION),
+    _m("fast-eq25-suspension-sign", "Eq. 25: g - F_susp/m_s -> g + F_susp/m_s (fast)",
+       [(FAST, "a_s = p[4] - suspension * (1.0 / p[0])", "a_s = p[4] + suspension * "
+         "(1.0 / p[0])", 1)], THROUGH_SIMULATION),
+    _m("fast-eq26-soil-sign", "Eq. 26: (F_susp - F) -> (F_susp + F) (fast)",
+       [(FAST, "a_us = p[4] + (suspension - force) * (1.0 / p[1])",
+         "a_us = p[4] + (suspension + force) * (1.0 / p[1])", 1)], THROUGH_SIMULATION),
+    _m("fast-load-damper-sign", "load: + c_s (v_s - v_us) -> - c_s (v_s - v_us) (fast)",
+       [(FAST, "return p[1] * p[4] + p[2] * (y[0] - y[1]) + p[3] * (y[2] - y[3])",
+         "return p[1] * p[4] + p[2] * (y[0] - y[1]) - p[3] * (y[2] - y[3])", 1)],
+       THROUGH_SIMULATION),
+    _m("fast-plastic-lands-on-lift-off-depth",
+       "plastic memory: lands where it lifted off, not on its deepest rut (fast)",
+       [(FAST, "            elif memory == 1:\n                touch_depth = deepest",
+         "            elif memory == 1:\n                touch_depth = y[1]", 1)],
+       THROUGH_SIMULATION),
+    # --- reference engine and the shared model functions ------------------------------------
+    _m("reference-gravity-scaling-inverted", "gravity scaling g/g0 -> g0/g (soil_change)",
+       [(SOIL, "k_phi *= gravity / STANDARD_GRAVITY", "k_phi *= STANDARD_GRAVITY / gravity", 1)],
+       SOIL_TESTS),
+    _m("reference-diameter-half-m", "Eq. 6/22: (2r)^m -> (2r)^(m/2) in the contact (wheel_force)",
+       [(WHEEL, "(k_c / width + k_phi) * (2.0 * radius) ** m",
+         "(k_c / width + k_phi) * (2.0 * radius) ** (m / 2)", 1),
+        (WHEEL, "np.power(2.0 * radius, m)", "np.power(2.0 * radius, m / 2)", 1)],
+       WHEEL_TESTS),
+    _m("eq5-contact-scale-exponent", "Eq. 5: c k'_c = b^(n-1) k_c -> b^(1-n) k_c (contact)",
+       [(WHEEL, "scale = width ** (n - 1.0)", "scale = width ** (1.0 - n)", 1)], WHEEL_TESTS),
+    _m("eq22-b-exponent", "Eq. 22: / b^(n-1) -> / b^(n+1) (wheel_force)",
+       [(WHEEL, "/ np.power(width, n - 1.0)", "/ np.power(width, n + 1.0)", 1)], WHEEL_TESTS),
+    _m("eq23-sign", "Eq. 23: c k'_c + gamma b k'_phi -> c k'_c - gamma b k'_phi",
+       [(WHEEL, "(k_c_prime_c + width * k_phi_prime_gamma)",
+         "(k_c_prime_c - width * k_phi_prime_gamma)", 1)], WHEEL_TESTS),
+    _m("eq24-exponent", "Eq. 24: s^(n+1/2) -> s^(n+1) (wheel_force)",
+       [(WHEEL, "np.power(sinkage, contact.n + 0.5)", "np.power(sinkage, contact.n + 1.0)", 1)],
+       WHEEL_TESTS),
+    _m("eq17-exponent", "Eq. 17: / theta_1 -> * theta_1 (wheel_force)",
+       [(WHEEL, "pressure * sinkage / safe_theta", "pressure * sinkage * safe_theta", 1)],
+       WHEEL_TESTS),
+    _m("eq18-half-angle", "Eq. 18: acos(1 - s/r) -> acos(1 - s/(2r)) (wheel_force)",
+       [(WHEEL, "np.arccos(1.0 - np.asarray(sinkage, dtype=float) / radius)",
+         "np.arccos(1.0 - np.asarray(sinkage, dtype=float) / (2.0 * radius))", 1)],
+       WHEEL_TESTS),
+    _m("arc-pressure-exponent", "arc law: (depth)^n -> (depth)^(n+1) (wheel_force)",
+       [(WHEEL, "np.power(r * smooth, n) * np.cos", "np.power(r * smooth, n + 1.0) * np.cos",
+         1)], WHEEL_TESTS),
+    _m("wong-line-eq8-sign", "Eq. 8 on the wheel: k_0 + k_uA z_A -> k_0 - k_uA z_A",
+       [(WHEEL, "force_a * (k_0 + k_ua * z_a) / pressure_a",
+         "force_a * (k_0 - k_ua * z_a) / pressure_a", 1)], THROUGH_SIMULATION),
+    _m("wong-raise-secant-only", "Wong's line raised to the secant only, not the tangent",
+       [(WHEEL, "floor = max(force_a / z_a, tangent)", "floor = force_a / z_a", 1)],
+       THROUGH_SIMULATION),
+    _m("eq9-k3-sign", "Eqs. 9-12: + k_3 n_p -> - k_3 n_p (soil_change)",
+       [(SOIL, "+ k_3 * previous_passes", "- k_3 * previous_passes", 1)], SOIL_TESTS),
+    _m("eq9-slip-sign", "Eqs. 9-10: 1 - exp(-i_p/k_1) -> 1 - exp(+i_p/k_1) (soil_change)",
+       [(SOIL, "np.exp(-slip / k_1)", "np.exp(slip / k_1)", 1)], SOIL_TESTS),
+    _m("eq13-sign", "Eq. 13: -297.7516 -> +297.7516 (soil_change)",
+       [(SOIL, "(54.1103, -297.7516,", "(54.1103, 297.7516,", 1)], SOIL_TESTS),
+    _m("eq14-sign", "Eq. 14: -20.5060 -> +20.5060 (soil_change)",
+       [(SOIL, "(6.7547, -20.5060,", "(6.7547, 20.5060,", 1)], SOIL_TESTS),
+    _m("eq31-exponent", "Eq. 31: 10^(2(2+n)) -> 10^(2+n) (soil_change)",
+       [(SOIL, "10.0 ** (2.0 * (2.0 + n))", "10.0 ** (2.0 + n)", 1)], SOIL_TESTS),
+    _m("eq11-cohesion-unchanged", "Eq. 12: cohesion not compacted (soil_change)",
+       [(SOIL, "cohesion = soil.cohesion * factor", "cohesion = soil.cohesion", 1)], SOIL_TESTS),
+    _m("eq25-suspension-sign", "Eq. 25: g - F_susp/m_s -> g + F_susp/m_s (reference)",
+       [(REFERENCE, "g - suspension / m_s, g + (suspension - f) / m_us",
+         "g + suspension / m_s, g + (suspension - f) / m_us", 1)], THROUGH_SIMULATION),
+    _m("eq26-soil-sign", "Eq. 26: (F_susp - F) -> (F_susp + F) (reference)",
+       [(REFERENCE, "g + (suspension - f) / m_us", "g + (suspension + f) / m_us", 1)],
+       THROUGH_SIMULATION),
+    _m("reference-load-without-wheel-weight", "load without the wheel's weight m_us g",
+       [(REFERENCE, "return self.m_us * self.g + self.suspension_force(y)",
+         "return self.suspension_force(y)", 1)], THROUGH_SIMULATION),
+    _m("reference-plastic-lands-on-lift-off-depth",
+       "plastic memory: lands where it lifted off (reference engine)",
+       [(REFERENCE, "touch_depth = self.deepest", "touch_depth = y[1]", 1)],
+       THROUGH_SIMULATION),
+    _m("eq32-triangle-half", "Eq. 32: F_max z_m / 2 -> F_max z_m",
+       [(RESULTS, 'table["work_triangle"] = 0.5 * table["force_max"]',
+         'table["work_triangle"] = 1.0 * table["force_max"]', 1)], THROUGH_SIMULATION),
+    # --- plate models and fits ---------------------------------------------------------------
+    _m("eq1-exponent", "Eq. 1: k z^n -> k z^(n+1)",
+       [(PLATE, "return k * np.power(z, n)\n", "return k * np.power(z, n + 1)\n", 1)],
+       PLATE_TESTS),
+    _m("eq2-bekker-b", "Eq. 2: k_c/b -> k_c b",
+       [(PLATE, "return (k_c / b + k_phi) * np.power(z, n)",
+         "return (k_c * b + k_phi) * np.power(z, n)", 1)], PLATE_TESTS),
+    _m("eq3-sign", "Eq. 3: k_1 + b k_2 -> k_1 - b k_2",
+       [(PLATE, "return (k_1 + b * k_2) * np.power(z / b, n)",
+         "return (k_1 - b * k_2) * np.power(z / b, n)", 1)], PLATE_TESTS),
+    _m("eq4-exponent", "Eq. 4: (z/b)^n -> (z b)^n",
+       [(PLATE, "* gamma * b * k_phi_prime) * np.power(z / b, n)",
+         "* gamma * b * k_phi_prime) * np.power(z * b, n)", 1)], PLATE_TESTS),
+    _m("eq5-reece-exponent", "Eq. 5: k'_c = b^(n-1) k_c / c -> b^(n+1) k_c / c",
+       [(PLATE, "scale = np.power(b, n - 1.0)\n    return scale * k_c / c",
+         "scale = np.power(b, n + 1.0)\n    return scale * k_c / c", 1)], PLATE_TESTS),
+    _m("eq6-exponent", "Eq. 6: d^m -> d^(-m)",
+       [(PLATE, "np.power(z, n) * np.power(d, m)", "np.power(z, n) * np.power(d, -m)", 1)],
+       PLATE_TESTS),
+    _m("eq7-sign", "Eq. 7: p_A - k_A (z_A - z) -> p_A + k_A (z_A - z)",
+       [(PLATE, "np.maximum(p_a - k_a * (z_a - z), 0.0)", "np.maximum(p_a + k_a * (z_a - z), 0.0)",
+         1)], PLATE_TESTS),
+    _m("eq8-sign", "Eq. 8: k_0 + k_uA z_A -> k_0 - k_uA z_A",
+       [(PLATE, "return k_0 + k_ua * z_a", "return k_0 - k_ua * z_a", 1)], PLATE_TESTS),
+    _m("fit-circular-b-is-diameter", "circular plate: Bekker's b taken as the diameter",
+       [(FIT, 'np.where(shape == "circular", found["plate_size"] / 2, found["plate_size"])',
+         'np.where(shape == "circular", found["plate_size"], found["plate_size"])', 1)],
+       PLATE_TESTS),
+]
+
+
+def apply(copy: Path, mutation: Mutation) -> list[Path]:
+    """Apply the mutation's edits to the copy; fail loudly where a pattern is not found as often
+    as stated. Returns the files changed."""
+    changed = []
+    for relative, pattern, replacement, times in mutation.edits:
+        path = copy / relative
+        text = path.read_text()
+        found = text.count(pattern)
+        if found != times:
+            raise SystemExit(f"mutation {mutation.name!r}: pattern {pattern!r} occurs {found} "
+                             f"times in {relative}, expected {times}: the source changed, update "
+                             "the mutation (it would test nothing)")
+        path.write_text(text.replace(pattern, replacement))
+        changed.append(relative)
+    return changed
+
+
+def restore(copy: Path, files) -> None:
+    for relative in set(files):
+        shutil.copy2(ROOT / relative, copy / relative)  # mtime kept: the engine's cache holds
+
+
+def environment(copy: Path, cache: Path) -> dict:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(copy / "src")
+    env["NUMBA_CACHE_DIR"] = str(cache)
+    return env
+
+
+def run_tests(copy: Path, tests, cache: Path, timeout: float):
+    """(outcome, first failing test, seconds) of ``pytest -x`` on `tests` in the copy."""
+    env = environment(copy, cache)
+    where = subprocess.run([sys.executable, "-c", "import softfall; print(softfall.__file__)"],
+                           cwd=copy, env=env, capture_output=True, text=True)
+    if where.returncode == 0 and not where.stdout.strip().startswith(str(copy)):
+        raise SystemExit(f"the copy's package is not the one imported: {where.stdout.strip()}")
+    start = time.monotonic()
+    try:
+        done = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-rfE",
+                               "-p", "no:cacheprovider", *tests], cwd=copy, env=env,
+                              capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return "timeout", f"(over {timeout:.0f} s)", time.monotonic() - start
+    seconds = time.monotonic() - start
+    failed = re.findall(r"^(?:FAILED|ERROR) (\S+)", done.stdout, flags=re.MULTILINE)
+    if done.returncode == 0:
+        return "survived", "", seconds
+    if done.returncode == 1 and failed:
+        return "caught", failed[0], seconds
+    tail = "\n".join((done.stdout + done.stderr).splitlines()[-15:])
+    return "error", f"pytest exit {done.returncode}: {tail}", seconds
+
+
+def table(rows) -> str:
+    width = max(len(name) for name, *_ in rows)
+    lines = [f"{'mutation':<{width}}  {'result':<8}  {'s':>5}  caught by",
+             f"{'-' * width}  {'-' * 8}  {'-' * 5}  {'-' * 9}"]
+    lines += [f"{name:<{width}}  {outcome:<8}  {seconds:5.0f}  {by}"
+              for name, outcome, seconds, by in rows]
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--list", action="store_true", help="list the mutations and exit")
+    parser.add_argument("--only", nargs="+", metavar="NAME", help="run only these mutations")
+    parser.add_argument("--timeout", type=float, default=1200.0,
+                        help="seconds allowed for one mutation's tests (default 1200)")
+    parser.add_argument("--no-baseline", action="store_true",
+                        help="skip checking that the chosen tests pass without mutation")
+    parser.add_argument("--live-tests", action="store_true",
+                        help="copy tests/ afresh before each mutation (to pick up tests being "
+                        "written while the check runs)")
+    args = parser.parse_args(argv)
+    chosen = MUTATIONS
+    if args.only:
+        known = {m.name: m for m in MUTATIONS}
+        unknown = [name for name in args.only if name not in known]
+        if unknown:
+            parser.error(f"unknown mutation(s): {', '.join(unknown)} (see --list)")
+        chosen = [known[name] for name in args.only]
+    if args.list:
+        for mutation in chosen:
+            print(f"{mutation.name}: {mutation.what}\n    tests: {' '.join(mutation.tests)}")
+        return 0
+
+    with tempfile.TemporaryDirectory(prefix="softfall-mutants-") as folder:
+        copy = Path(folder) / "project"
+        ignore = shutil.ignore_patterns("__pycache__", "*.egg-info")
+        for name in COPIED:
+            source = ROOT / name
+            if source.is_dir():
+                shutil.copytree(source, copy / name, ignore=ignore)
+            else:
+                shutil.copy2(source, copy / name)
+        for mutation in chosen:  # every pattern is checked before anything runs
+            restore(copy, apply(copy, mutation))
+        shared_cache = Path(folder) / "numba-unmutated"
+        if not args.no_baseline:
+            every = sorted({test for mutation in chosen for test in mutation.tests})
+            outcome, by, seconds = run_tests(copy, every, shared_cache, args.timeout)
+            print(f"baseline (no mutation), {' '.join(every)}: {outcome} in {seconds:.0f} s",
+                  flush=True)
+            if outcome != "survived":
+                print(by)
+                return 1
+        rows = []
+        for mutation in chosen:
+            if args.live_tests:
+                shutil.rmtree(copy / "tests")
+                shutil.copytree(ROOT / "tests", copy / "tests", ignore=ignore)
+            changed = apply(copy, mutation)
+            own_cache = FAST in changed
+            cache = Path(folder) / f"numba-{mutation.name}" if own_cache else shared_cache
+            try:
+                outcome, by, seconds = run_tests(copy, mutation.tests, cache, args.timeout)
+            finally:
+                restore(copy, changed)
+                if own_cache:
+                    shutil.rmtree(cache, ignore_errors=True)
+            rows.append((mutation.name, outcome, seconds, by))
+            print(f"{mutation.name}: {outcome} ({seconds:.0f} s) {by}", flush=True)
+        print()
+        print(table(rows))
+        survived = [name for name, outcome, *_ in rows if outcome != "caught"]
+        print(f"\n{len(rows) - len(survived)} of {len(rows)} caught"
+              + (f"; not caught: {', '.join(survived)}" if survived else ""))
+        return 1 if survived else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
