@@ -90,4 +90,4 @@ def test_every_claim_carries_numbers_that_move_with_the_inputs(tmp_path):
         assert first.numbers, first.claim
         assert any(first.numbers[key] != second.numbers[key] for key in first.numbers), (
             first.claim)
-        assert first.verdict.split(":")[0].split(" ")[0] in ("holds", "does", "depends")
+    # (the verdicts themselves are checked against independent values in test_claims.py)

@@ -37,7 +37,7 @@ def test_linear_soil_first_sinkage_matches_matrix_exponential(simulate):
     # form x(t) = expm(M t) [x0; 1], M the augmented system matrix of Eq. (27).
     scenario = _scenario()
     result = simulate(scenario)
-    k_z = result.falls["k_z [N/m^(n+1/2)]"].iloc[0]
+    k_z = 1.4286 * math.sqrt(0.2) * (2.0e4 + 0.15 * 8.0e5)  # Eqs. (22-23), m = 0: 89,444.5
     m_s, m_us, k_s, c_s, g = 40.0, 5.0, 4.0e4, 100.0, 9.81
     a = np.array([[0, 0, 1, 0, 0], [0, 0, 0, 1, 0],
                   [-k_s / m_s, k_s / m_s, -c_s / m_s, c_s / m_s, g],
@@ -78,7 +78,8 @@ def test_work_ratio_is_2_over_n_plus_3_half(n, simulate):
     assert len(ratios) >= 2
     assert np.allclose(ratios, 2 / (n + 1.5), rtol=1e-8)
     falls = result.falls.dropna(subset=["liftoff_time [s]"])
-    closed = falls["k_z [N/m^(n+1/2)]"] * falls["sinkage_max [m]"] ** (n + 1.5) / (n + 1.5)
+    k_z = 1.4286 * math.sqrt(0.2) * (soil.k_c + 0.15 * soil.k_phi)  # Eqs. (22-23), m = 0
+    closed = k_z * falls["sinkage_max [m]"] ** (n + 1.5) / (n + 1.5)
     assert np.allclose(falls["work_soil [J]"], closed, rtol=1e-8)
 
 
@@ -95,7 +96,7 @@ def test_rest_sinkage_approaches_static_sinkage_from_above_when_loaded_slowly(si
                         drop_height=0.0, gravity=9.81, run=Run(t_end=60.0, max_falls=5))
     result = simulate(scenario)
     assert result.termination == "rest"
-    k_z = result.falls["k_z [N/m^(n+1/2)]"].iloc[0]
+    k_z = 1.4286 * math.sqrt(0.5) * (soil.k_c + 0.5 * soil.k_phi)  # Eqs. (22-23), m = 0
     static = ((m_s + m_us) * 9.81 / k_z) ** (1 / (soil.n + 0.5))
     excess = result.falls["sinkage_max [m]"].iloc[-1] / static - 1
     assert 0 <= excess < 0.08

@@ -9,7 +9,6 @@ from scipy.integrate import quad
 from softfall import get_soil
 from softfall.errors import SinkageBeyondRadiusError
 from softfall.wheel_force import (
-    TRIANGLE_FACTOR,
     bekker_arc_small_angle_factor,
     contact_from_bekker,
     geometry_factor,
@@ -32,16 +31,19 @@ def test_k_z_by_hand_for_dry_sand():
     assert contact.k_z == pytest.approx(147104.3, rel=1e-6)
 
 
-def test_reece_form_of_eq_23_equals_bekker_form():
+def test_reece_form_of_eq_23_by_hand():
+    # Dry sand, m = 0.39: G = f sqrt(r) (2r)^m / b^(n-1) = 1.4286 * 0.4472136 * 0.4^0.39
+    # (0.6995253) / 0.15^0.1 (e^-0.1897120 = 0.8271973) = 0.5402813 (Eq. 22); with Eq. (5)'s
+    # c k'_c = b^(n-1) k_c, gamma k'_phi = b^(n-1) k_phi, Eq. (23) gives k_z = 0.4469192 *
+    # (990 + 0.15 * 1528400) = 102,903.2 by both the Reece and the Bekker path.
     soil, contact = _contact(m=0.39)
     radius, width = 0.2, 0.15
-    c_kc = width ** (soil.n - 1) * soil.k_c  # c k'_c by Eq. (5)
-    gamma_kphi = width ** (soil.n - 1) * soil.k_phi  # gamma k'_phi by Eq. (5)
+    assert geometry_factor(radius, width, soil.n, 0.39) == pytest.approx(0.5402813, rel=1e-6)
+    c_kc = 0.15**0.1 * 990.0  # c k'_c by Eq. (5), in Pa
+    gamma_kphi = 0.15**0.1 * 1528400.0  # gamma k'_phi by Eq. (5), in N/m^3
     assert sinkage_modulus(radius, width, soil.n, c_kc, gamma_kphi, 0.39) == pytest.approx(
-        contact.k_z, rel=1e-14)
-    assert geometry_factor(radius, width, soil.n, 0.39) == pytest.approx(
-        TRIANGLE_FACTOR * math.sqrt(radius) * (2 * radius) ** 0.39 / width ** (soil.n - 1),
-        rel=1e-14)
+        102903.2, rel=1e-6)
+    assert contact.k_z == pytest.approx(102903.2, rel=1e-6)
 
 
 def test_triangular_tends_to_sqrt2_form_of_eq_19():
@@ -50,7 +52,7 @@ def test_triangular_tends_to_sqrt2_form_of_eq_19():
     _, contact = _contact()
     z = 0.2e-6
     ratio = normal_force_triangular_exact(z, contact) / normal_force_triangular(z, contact)
-    assert ratio == pytest.approx(math.sqrt(2) / TRIANGLE_FACTOR, rel=1e-6)
+    assert ratio == pytest.approx(math.sqrt(2) / 1.4286, rel=1e-6)
     assert 1 - ratio == pytest.approx(0.0101, abs=1e-4)
 
 
@@ -85,7 +87,7 @@ def test_bekker_arc_small_sinkage_closed_form():
         soil.k_c + 0.15 * soil.k_phi) * z ** (soil.n + 0.5)
     assert normal_force_bekker_arc(z, contact) == pytest.approx(closed, rel=1e-5)
     # MODEL.md: at n = 1.1 the arc law is 1.28 times the paper's force
-    assert bekker_arc_small_angle_factor(1.1) / TRIANGLE_FACTOR == pytest.approx(1.28, abs=0.005)
+    assert bekker_arc_small_angle_factor(1.1) / 1.4286 == pytest.approx(1.28, abs=0.005)
 
 
 def test_forces_are_vectorised_and_zero_at_zero():
