@@ -146,11 +146,10 @@ MUTATIONS = [
        [(FAST, "return p[1] * p[4] + p[2] * (y[0] - y[1]) + p[3] * (y[2] - y[3])",
          "return p[1] * p[4] + p[2] * (y[0] - y[1]) - p[3] * (y[2] - y[3])", 1)],
        THROUGH_SIMULATION),
-    _m("fast-plastic-lands-on-lift-off-depth",
-       "plastic memory: lands where it lifted off, not on its deepest rut (fast)",
-       [(FAST, "            elif memory == 1:\n                touch_depth = deepest",
-         "            elif memory == 1:\n                touch_depth = y[1]", 1)],
-       THROUGH_SIMULATION),
+    _m("fast-plastic-counts-from-the-rut",
+       "plastic memory: sinkage after a landing counted from the rut, as under reset (fast)",
+       [(FAST, "            if memory == 0:\n                surface = y[1]",
+         "            if memory <= 1:\n                surface = y[1]", 1)], THROUGH_SIMULATION),
     # --- reference engine and the shared model functions ------------------------------------
     _m("reference-gravity-scaling-inverted", "gravity scaling g/g0 -> g0/g (soil_change)",
        [(SOIL, "k_phi *= gravity / STANDARD_GRAVITY", "k_phi *= STANDARD_GRAVITY / gravity", 1)],
@@ -207,9 +206,10 @@ MUTATIONS = [
     _m("reference-load-without-wheel-weight", "load without the wheel's weight m_us g",
        [(REFERENCE, "return self.m_us * self.g + self.suspension_force(y)",
          "return self.suspension_force(y)", 1)], THROUGH_SIMULATION),
-    _m("reference-plastic-lands-on-lift-off-depth",
-       "plastic memory: lands where it lifted off (reference engine)",
-       [(REFERENCE, "touch_depth = self.deepest", "touch_depth = y[1]", 1)],
+    _m("reference-plastic-counts-from-the-rut",
+       "plastic memory: sinkage after a landing counted from the rut, as under reset (reference)",
+       [(REFERENCE, 'if self.memory == "reset":\n            self.surface = y[1]',
+         'if self.memory in ("reset", "plastic"):\n            self.surface = y[1]', 1)],
        THROUGH_SIMULATION),
     _m("eq32-triangle-half", "Eq. 32: F_max z_m / 2 -> F_max z_m",
        [(RESULTS, 'table["work_triangle"] = 0.5 * table["force_max"]',
@@ -346,7 +346,8 @@ def main(argv=None) -> int:
         if not args.no_baseline:
             every = sorted({test for mutation in chosen for test in mutation.tests})
             outcome, by, seconds = run_tests(copy, every, shared_cache, args.timeout)
-            print(f"baseline (no mutation), {' '.join(every)}: {outcome} in {seconds:.0f} s",
+            passed = "passed" if outcome == "survived" else outcome
+            print(f"baseline (no mutation), {' '.join(every)}: {passed} in {seconds:.0f} s",
                   flush=True)
             if outcome != "survived":
                 print(by)
