@@ -147,7 +147,7 @@ def test_falls_match_an_independent_integration(case, simulate):
         warnings.simplefilter("ignore", softfall.errors.UnloadingLineWarning)
         result = simulate(given)
     expected = QuarterRover(given).first_falls(count)
-    assert len(result.falls) > count or result.termination != "max_falls"
+    assert len(result.falls) >= count
     for number, (stops, lift_depth, _) in enumerate(expected, start=1):
         fall = result.falls.iloc[number - 1]
         assert fall["sinkage_max [m]"] == pytest.approx(max(stops), rel=1e-7)
