@@ -11,6 +11,13 @@ nothing. Prints a table of caught and survived mutations, with the test that cau
     python tools/mutation_check.py --list           # the mutations and their tests
     python tools/mutation_check.py --only fast-triangle-factor eq2-bekker-b
 
+Equations mutated (the paper's numbering): 1-8, 9-10 (11-12 are their slip-free case), 13-14
+with 31, 16-17 (the arc law and its triangle closed form), 18, 19, 20 (the bottom pressure with
+its diameter factor), 22-24 (21 is 24 with 23 substituted), 25-26 (27-29 restate them as a state
+space), 32; Eq. (30) has no code of its own (cohesion cancels from k_z), so it is mutated only
+through Eqs. 13-14 and 31. Also the model's rules: gravity scaling, dwell, rest, Wong's line and
+its raising rule, plastic memory.
+
 A mutation of the fast engine (``src/softfall/fast.py``) recompiles it, about a minute; the
 others share one compiled, unmutated engine. Not part of CI; run it before changing the tests
 that guard the physics. Exit status 1 if any mutation survived or a run went wrong.
