@@ -1,16 +1,18 @@
 """Both engines against closed forms, conservation and the model's rules."""
 
+import math
 import warnings
 from functools import partial
 
 import numpy as np
 import pytest
+from scipy.linalg import expm
+from scipy.optimize import brentq
 
 import softfall
 from softfall import Options, Rover, Run, Scenario, Soil, Wheel, get_soil
 from softfall.errors import ContactAngleWarning, SinkageBeyondRadiusError, SoftfallInputError
 from softfall.simulate import ENGINES
-from softfall.validation import linear_soil_first_stop
 
 from helpers import EXAMPLES, modified
 
@@ -33,18 +35,32 @@ def _scenario(soil=LINEAR_SOIL, **options):
 def test_linear_soil_first_sinkage_matches_matrix_exponential(simulate):
     # n = 1/2 makes Eq. (24) a linear spring F = k_z s: stage 1 is a linear ODE with the closed
     # form x(t) = expm(M t) [x0; 1], M the augmented system matrix of Eq. (27)
-    # (softfall.validation.linear_soil_first_stop, which the report's validation chapter shows).
+    # (written out here; softfall.validation.linear_soil_first_stop shows it in the report).
     scenario = _scenario()
     result = simulate(scenario)
-    t_max, state = linear_soil_first_stop(scenario, result.falls["k_z [N/m^(n+1/2)]"].iloc[0])
+    k_z = 1.4286 * math.sqrt(0.2) * (2.0e4 + 0.15 * 8.0e5)  # Eqs. (22-23), m = 0: 89,444.5
+    m_s, m_us, k_s, c_s, g = 40.0, 5.0, 4.0e4, 100.0, 9.81
+    a = np.array([[0, 0, 1, 0, 0], [0, 0, 0, 1, 0],
+                  [-k_s / m_s, k_s / m_s, -c_s / m_s, c_s / m_s, g],
+                  [k_s / m_us, -(k_s + k_z) / m_us, c_s / m_us, -c_s / m_us, g],
+                  [0, 0, 0, 0, 0]])
+    v0 = math.sqrt(2 * g * 0.15)
+    x0 = np.array([0, 0, v0, v0, 1.0])
+
+    def state(t):
+        return expm(a * t) @ x0
+
+    grid = np.arange(1, 5000) * 1e-4  # first sign change of v_us on a 0.1 ms grid, then brentq
+    first_negative = next(t for t in grid if state(t)[3] < 0)
+    t_max = brentq(lambda t: state(t)[3], first_negative - 1e-4, first_negative, xtol=1e-15)
     # The light wheel stops first (stage 1 ends, dwell starts), then the sprung mass pushes it
     # deeper later in the same fall; the closed form holds up to that first stop.
     first = result.falls.iloc[0]
     assert first["dwell_start [s]"] == pytest.approx(t_max, rel=1e-8)
     series = result.timeseries
     first_dwell = series[series["stage"] == "dwell"].iloc[0]
-    assert first_dwell["sinkage [m]"] == pytest.approx(state[1], rel=1e-8)
-    assert first_dwell["z_s [m]"] == pytest.approx(state[0], rel=1e-8)
+    assert first_dwell["sinkage [m]"] == pytest.approx(state(t_max)[1], rel=1e-8)
+    assert first_dwell["z_s [m]"] == pytest.approx(state(t_max)[0], rel=1e-8)
 
 
 def test_eq_32_is_exact_for_the_linear_soil(simulate):
@@ -63,7 +79,8 @@ def test_work_ratio_is_2_over_n_plus_3_half(n, simulate):
     assert len(ratios) >= 2
     assert np.allclose(ratios, 2 / (n + 1.5), rtol=1e-8)
     falls = result.falls.dropna(subset=["liftoff_time [s]"])
-    closed = falls["k_z [N/m^(n+1/2)]"] * falls["sinkage_max [m]"] ** (n + 1.5) / (n + 1.5)
+    k_z = 1.4286 * math.sqrt(0.2) * (soil.k_c + 0.15 * soil.k_phi)  # Eqs. (22-23), m = 0
+    closed = k_z * falls["sinkage_max [m]"] ** (n + 1.5) / (n + 1.5)
     assert np.allclose(falls["work_soil [J]"], closed, rtol=1e-8)
 
 
@@ -80,7 +97,7 @@ def test_rest_sinkage_approaches_static_sinkage_from_above_when_loaded_slowly(si
                         drop_height=0.0, gravity=9.81, run=Run(t_end=60.0, max_falls=5))
     result = simulate(scenario)
     assert result.termination == "rest"
-    k_z = result.falls["k_z [N/m^(n+1/2)]"].iloc[0]
+    k_z = 1.4286 * math.sqrt(0.5) * (soil.k_c + 0.5 * soil.k_phi)  # Eqs. (22-23), m = 0
     static = ((m_s + m_us) * 9.81 / k_z) ** (1 / (soil.n + 0.5))
     excess = result.falls["sinkage_max [m]"].iloc[-1] / static - 1
     assert 0 <= excess < 0.08
