@@ -1,8 +1,8 @@
 """The paper report's verdicts on its claims, against values computed here from simulate()'s
 per-fall tables and the thresholds the claims state.
 
-Few claims, each found by words of its text, with a case where it holds and one where it does
-not, so that a verdict that ignores its numbers fails.
+Few claims, each with a case where it holds and one where it does not, so that a verdict that
+ignores its numbers fails. Each claim's check (softfall.claims) is handed the runs it reads.
 """
 
 import warnings
@@ -11,8 +11,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from softfall import load_scenario, simulate
-from softfall.report import check_claims
+from softfall import claims, load_scenario, simulate
+from softfall.claims import Runs
 
 from helpers import EXAMPLES
 
@@ -31,16 +31,9 @@ def paper():
     return replace(scenario, run=replace(scenario.run, t_end=1.2, max_falls=4))
 
 
-def verdicts(scenario, constant, changing):
-    linear = quietly(replace(scenario, soil=replace(scenario.soil, n=0.5)))
-    return check_claims(scenario, constant, changing, linear)
-
-
-def claim(claims, *words):
-    """The one claim whose text holds all `words` (case-insensitive)."""
-    found = [c for c in claims if all(w.lower() in c.claim.lower() for w in words)]
-    assert len(found) == 1, [c.claim for c in claims]
-    return found[0]
+def runs(constant, changing):
+    """The runs the three checks below read (the others' runs are not needed)."""
+    return Runs(constant=constant, changing=changing, linear=None, soft=None, hard=None)
 
 
 def holds(found):
@@ -69,9 +62,9 @@ def test_main_conclusion_verdict_follows_the_difference_of_the_cases(paper, k_3)
     worst = largest_difference(constant, changing)
     assert (worst < NEGLIGIBLE) == (k_3 < 0.01)  # the two cases fall on either side
     scenario = replace(scenario, options=replace(scenario.options, soil_change=change))
-    found = claim(verdicts(scenario, constant, changing), "negligible")
+    found = claims.negligible(scenario, runs(constant, changing))
     assert holds(found) == (worst < NEGLIGIBLE)
-    assert "5%" in found.measured
+    assert "5%" in found.threshold
 
 
 def test_constant_k_z_verdict_reads_the_constant_case(paper):
@@ -79,10 +72,10 @@ def test_constant_k_z_verdict_reads_the_constant_case(paper):
     constant, changing = quietly(paper, soil_change="none"), quietly(paper)
     k_z = constant.falls["k_z [N/m^(n+1/2)]"].to_numpy()
     assert np.all(k_z == k_z[0])
-    assert holds(claim(verdicts(paper, constant, changing), "k_z", "constant"))
+    assert holds(claims.k_z_constant(paper, runs(constant, changing)))
     k_z = changing.falls["k_z [N/m^(n+1/2)]"].to_numpy()
     assert np.ptp(k_z) > 0.1 * k_z[0]
-    assert not holds(claim(verdicts(paper, changing, changing), "k_z", "constant"))
+    assert not holds(claims.k_z_constant(paper, runs(changing, changing)))
 
 
 def test_first_fall_energy_verdict_compares_the_first_falls(paper):
@@ -91,6 +84,6 @@ def test_first_fall_energy_verdict_compares_the_first_falls(paper):
     constant, changing = quietly(paper, soil_change="none"), quietly(paper)
     first = (changing.falls["work_soil [J]"].iloc[0] / constant.falls["work_soil [J]"].iloc[0])
     assert abs(first - 1) < 1e-9
-    assert holds(claim(verdicts(paper, constant, changing), "first fall", "energy"))
+    assert holds(claims.first_work_same(paper, runs(constant, changing)))
     higher = quietly(replace(paper, drop_height=1.2 * paper.drop_height))
-    assert not holds(claim(verdicts(paper, constant, higher), "first fall", "energy"))
+    assert not holds(claims.first_work_same(paper, runs(constant, higher)))
