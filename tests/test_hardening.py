@@ -269,3 +269,29 @@ def test_mutated_plate_tests_never_give_a_traceback(tmp_path, data, cell, value)
     out = tmp_path / f"fit-{time.monotonic_ns()}"
     _outcome_is_clean(CliRunner().invoke(main, ["fit", str(tmp_path / "data.csv"), "--out",
                                                 str(out)]))
+
+
+def test_overriding_the_density_of_a_density_law_soil_recomputes_its_moduli(tmp_path):
+    """A soil file's density-law set, its density overridden in the scenario: k_c and k_phi
+    must be Eqs. (13-14) at the new density (typed out here, g/cm^3 and kgf/cm^.. with Eq. 31's
+    10^(2(n+1)), 10^(2(n+2))), not the file's density's (they were kept, stale, before)."""
+    (tmp_path / "mine.toml").write_text(
+        'source = "mine"\n[law-sand]\nmoduli = "density-law"\n"n [-]" = 1.0\n'
+        '"density [g/cm^3]" = 1.6\n"cohesion [Pa]" = 220.0\n')
+    text = PAPER.split("[soil]")[0] + ('[soil]\nfile = "mine.toml"\n"density [g/cm^3]" = 1.7\n'
+                                       "\n[drop]") + PAPER.split("[drop]")[1].replace(
+        'soil_change = "density-law"', 'soil_change = "none"')
+    (tmp_path / "s.toml").write_text(text)
+    soil = softfall.load_scenario(tmp_path / "s.toml").soil
+    rho, n, g = 1.7, 1.0, 9.80665
+    k_c = (54.1103 * rho**3 - 297.7516 * rho**2 + 533.0698 * rho - 312.9684) * g * 10 ** (
+        2 * (n + 1))
+    k_phi = (6.7547 * rho**3 - 20.5060 * rho**2 + 16.4391 * rho - 1.0548) * g * 10 ** (
+        2 * (n + 2))
+    assert soil.density == pytest.approx(1700.0)
+    assert soil.k_c == pytest.approx(k_c, rel=1e-12) and soil.k_phi == pytest.approx(k_phi,
+                                                                                   rel=1e-12)
+    (tmp_path / "t.toml").write_text(text.replace('"density [g/cm^3]" = 1.7',
+                                                  '"k_phi [N/m^(n+2)]" = 1e6'))
+    with pytest.raises(SoftfallInputError, match="takes k_c and k_phi from the density law"):
+        softfall.load_scenario(tmp_path / "t.toml")

@@ -148,7 +148,15 @@ def get_soil(name: str) -> Soil:
 
 
 def with_overrides(soil: Soil, table: dict, where: str) -> Soil:
-    """`soil` with the ``"name [unit]"`` fields of `table` replacing its own."""
+    """`soil` with the ``"name [unit]"`` fields of `table` replacing its own; a soil whose
+    moduli come from the density law gets them again at its new density and n (Eqs. 13-14)."""
     unknown_fields(table, set(SOIL_QUANTITIES) | {"description", "notes"}, where)
-    return replace(soil, **read_quantities(table, SOIL_QUANTITIES, where),
+    values = read_quantities(table, SOIL_QUANTITIES, where)
+    if soil.moduli == "density-law":
+        if "k_c" in values or "k_phi" in values:
+            raise SoftfallInputError(f"{where}: soil {soil.name!r} takes k_c and k_phi from the "
+                                     "density law (moduli = 'density-law'); do not give them")
+        values["k_c"], values["k_phi"] = (float(v) for v in density_law_moduli(
+            values.get("density", soil.density), values.get("n", soil.n)))
+    return replace(soil, **values,
                    **{k: table[k] for k in ("description", "notes") if k in table})
