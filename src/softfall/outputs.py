@@ -3,9 +3,10 @@
 Every command that writes files first calls :func:`prepare_outputs` with the folder and the
 names it will write: the folder must be a folder (or creatable), writable and not full, and
 names that exist are refused unless ``force`` is given; a folder holding part of a set says so.
-Each file is then written by :func:`write_atomically` to a hidden temporary name tagged with the
-writer's process id and renamed into place once complete; temporary files that a killed run
-left behind are recognised by that tag and removed by the next run into the folder.
+The set is then written by :func:`write_set` (one file: :func:`write_atomically`): each file to
+a hidden temporary name tagged with the writer's process id, flushed to disk, and all renamed
+into place once all are complete. Temporary files that a killed run left behind are recognised
+by that tag and removed by the next run into the folder.
 """
 
 import errno
