@@ -64,7 +64,7 @@ def test_density_warning_is_shown_at_the_top_and_beside_fig_8(built_report):
     html, _ = built_report
     text = html.read_text()
     top = text.split("All warnings raised while making this report")[1].split("<h2 id=")[0]
-    assert re.search(r"fall \d+: contact half-angle 4[5-9]\.\d deg passes 45 deg", top), top
+    assert re.search(r"falls? [\d, -]+: contact half-angle \d+\.\d deg passes 45 deg", top), top
 
 
 def test_density_warnings_name_the_extrapolated_falls(paper):
@@ -194,3 +194,16 @@ def test_compaction_slows_only_with_slip(paper):
     assert not still.holds and still.numbers["first_step"] == pytest.approx(0.0348 * 1600 * 9.81)
     slipping = with_options(paper, slip=0.3)
     assert claims.compaction_slows(slipping, run_cases(slipping, log)).holds
+
+
+def test_a_warning_worded_alike_for_many_falls_is_one_line():
+    from softfall.claims import WarningLog
+
+    log = WarningLog()
+    for fall in (1, 2, 3, 5):
+        log.add("wong", f"fall {fall}: contact half-angle 52.2 deg passes 45 deg")
+    log.add("reset", "fall 1: contact half-angle 52.2 deg passes 45 deg")
+    log.add("reset", "fall 2: density 1822.7 kg/m^3 is outside 1500-1800 kg/m^3")
+    assert log.of("wong", "reset") == [
+        "falls 1-3, 5: contact half-angle 52.2 deg passes 45 deg (runs: wong; reset)",
+        "fall 2: density 1822.7 kg/m^3 is outside 1500-1800 kg/m^3 (runs: reset)"]

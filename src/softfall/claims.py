@@ -6,6 +6,7 @@ inputs (``basis = "by construction"``), the check still measures it, so that a b
 would show; the report says which claims are of that kind.
 """
 
+import re
 import warnings
 from dataclasses import dataclass, field, replace
 
@@ -68,6 +69,24 @@ class Runs:
     hard: object
 
 
+#: A warning about one fall, as both engines word it: "fall 3: ...".
+PER_FALL = re.compile(r"fall (\d+): (.*)", re.S)
+
+
+def _fall_list(falls: list[int]) -> str:
+    """``"fall 3: "``, ``"falls 1-4, 7: "``, or nothing for no falls."""
+    if not falls:
+        return ""
+    falls, spans = sorted(falls), []
+    for fall in falls:
+        if spans and fall == spans[-1][1] + 1:
+            spans[-1][1] = fall
+        else:
+            spans.append([fall, fall])
+    text = ", ".join(f"{a}" if a == b else f"{a}-{b}" for a, b in spans)
+    return f"{'fall' if len(falls) == 1 else 'falls'} {text}: "
+
+
 class WarningLog:
     """Warnings raised by the runs of a report, by the label of the run that raised them."""
 
@@ -89,12 +108,20 @@ class WarningLog:
         return result
 
     def of(self, *labels) -> list[str]:
-        """The warnings of the runs `labels`, each once, followed by the runs that raised it."""
-        raised: dict[str, list[str]] = {}
+        """The warnings of the runs `labels`, each once, followed by the runs that raised it; a
+        warning worded alike for several falls ("fall 3: ...") is one line for all of them."""
+        falls: dict[str, list[int]] = {}
+        runs: dict[str, list[str]] = {}
         for label in labels:
             for message in self.entries.get(label, []):
-                raised.setdefault(message, []).append(label)
-        return [f"{message} (runs: {'; '.join(runs)})" for message, runs in raised.items()]
+                match = PER_FALL.match(message)
+                text = match.group(2) if match else message
+                if match and int(match.group(1)) not in falls.setdefault(text, []):
+                    falls[text].append(int(match.group(1)))
+                if label not in runs.setdefault(text, []):
+                    runs[text].append(label)
+        return [f"{_fall_list(falls.get(text, []))}{text} (runs: {'; '.join(raised_by)})"
+                for text, raised_by in runs.items()]
 
     def starting(self, prefix) -> list[str]:
         return self.of(*[label for label in self.entries if label.startswith(prefix)])
