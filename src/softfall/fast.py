@@ -63,6 +63,7 @@ TERMINATIONS = ("t_end", "max_falls", "rest")
 #: steps and pieces; "bad_arrays": the arrays it was given cannot hold its falls.
 ERRORS = ("none", "sinkage_beyond_radius", "contact_past_45_degrees", "step_budget",
           "bad_arrays")
+BEYOND_RADIUS, WIDE_CONTACT_ERROR, STEP_BUDGET, BAD_ARRAYS = 1, 2, 3, 4  # codes of ERRORS
 #: Flight pieces are certified to show every event at their ends (see the flight stage), but
 #: no shorter than this fraction of a twentieth of the suspension's period: where the wheel's
 #: speed and acceleration both vanish at once, a hop shorter than that may pass unseen.
@@ -578,7 +579,7 @@ def simulate_case(p, nodes, weights, falls, samples):
     # the run's table must hold its falls: never write outside it, whatever the row says
     max_falls = min(max_falls, falls.shape[0])
     if max_falls < 1 or falls.shape[1] < len(FALL_FIELDS):
-        return 0, 0, 4, 0, 0.0, 0, 0, 0.0
+        return 0, 0, BAD_ARRAYS, 0, 0.0, 0, 0, 0.0
     soil = _soil_of_fall(p, 1)
     flags = EXTRAPOLATED if soil[7] else 0
     n = p[8]
@@ -657,7 +658,8 @@ def simulate_case(p, nodes, weights, falls, samples):
             while True:
                 steps += 1
                 if t >= t_end or steps > MAX_STEPS:
-                    error = 3 if steps > MAX_STEPS else error
+                    if steps > MAX_STEPS:
+                        error = STEP_BUDGET
                     break
                 h = min(h, stage_step, t_end - t)
                 # the stages in the order of one sum at a time (so bitwise the same), but the
@@ -798,7 +800,7 @@ def simulate_case(p, nodes, weights, falls, samples):
                 break  # t_end
             if stage == SINKAGE:
                 if fired == 1:
-                    error = 1
+                    error = BEYOND_RADIUS
                     break
                 y[3] = 0.0
                 depth = y[1] - surface
@@ -808,7 +810,7 @@ def simulate_case(p, nodes, weights, falls, samples):
                                                  nodes, weights)
                 if law != 2 and depth > radius * (1.0 - math.cos(math.pi / 4)):
                     if p[27] != 0:
-                        error = 2
+                        error = WIDE_CONTACT_ERROR
                         break
                     flags |= WIDE_CONTACT
                 deepest = max(deepest, y[1])
@@ -875,7 +877,7 @@ def simulate_case(p, nodes, weights, falls, samples):
             while fired < 0 and t0 + ta < t_end:
                 steps += 1
                 if steps > MAX_STEPS:
-                    error = 3
+                    error = STEP_BUDGET
                     break
                 tb = min(turn, t_end - t0)
                 if tb == turn:
@@ -956,7 +958,7 @@ def simulate_case(p, nodes, weights, falls, samples):
                 while fired < 0 and t0 + ta < t_end:
                     steps += 1
                     if steps > MAX_STEPS:
-                        error = 3
+                        error = STEP_BUDGET
                         break
                     # A piece is certified to hold at most one zero of v_us, so that its ends
                     # show every event (the apex; the touch or a lowest point). Bounds from the
@@ -1185,20 +1187,20 @@ def raise_for(error: int, scenario, falls) -> None:
     from .errors import SoftfallInputError
     from .wheel_force import beyond_radius, contact_half_angle
 
-    if error == 1:
+    if error == BEYOND_RADIUS:
         raise beyond_radius(scenario.wheel.radius, scenario.wheel.radius)
-    if error == 2:
+    if error == WIDE_CONTACT_ERROR:
         fall, depth = int(falls[-1, 0]), float(falls[-1, FALL_FIELDS.index("sinkage_max")])
         angle = math.degrees(float(contact_half_angle(depth, scenario.wheel.radius)))
         raise SoftfallInputError(
             f"fall {fall}: contact half-angle {angle:.1f} deg passes 45 deg, where the "
             f"{scenario.options.force_law!r} law stops holding, and model.wide_contact = "
             "'error'; 'bekker-arc' holds to the wheel's radius")
-    if error == 3:
+    if error == STEP_BUDGET:
         raise SoftfallInputError(
             f"the run took more than {MAX_STEPS:.3g} integration steps before t_end = "
             f"{scenario.run.t_end:g} s (a stiff Wong line or soil): lower t_end or max_falls")
-    if error == 4:
+    if error == BAD_ARRAYS:
         raise SoftfallInputError(f"run.max_falls = {scenario.run.max_falls}: the engine was "
                                  "given no room for the falls")
 
