@@ -209,7 +209,7 @@ def test_overdamped_oscillator_over_long_pieces(phase):
     # overflow (cosh(1000) does) nor lose accuracy. Second method: the sum of the two decaying
     # exponentials e^((-alpha +- beta) t), fitted to (x0, w0). Both are rounding-exact, so
     # 1e-12 relative (a thousand roundings) is a loose bound.
-    from softfall.fast import _oscillator
+    from softfall.engine.closed_forms import oscillator
 
     alpha, omega_squared, x0, w0 = 50.0, 900.0, 0.01, -0.3
     beta = np.sqrt(alpha**2 - omega_squared)
@@ -218,7 +218,7 @@ def test_overdamped_oscillator_over_long_pieces(phase):
     a, b = (w0 - slow_r * x0) / (fast_r - slow_r), (fast_r * x0 - w0) / (fast_r - slow_r)
     x = a * np.exp(fast_r * t) + b * np.exp(slow_r * t)
     v = a * fast_r * np.exp(fast_r * t) + b * slow_r * np.exp(slow_r * t)
-    got = _oscillator(t, x0, w0, alpha, omega_squared)
+    got = oscillator(t, x0, w0, alpha, omega_squared)
     assert np.all(np.isfinite(got))
     assert got[0] == pytest.approx(x, rel=1e-12, abs=1e-300)
     assert got[1] == pytest.approx(v, rel=1e-12, abs=1e-300)
@@ -231,14 +231,15 @@ def test_turns_of_the_load_in_dwell(paper, damping_ratio, stretch, speed):
     # mass's equation (Eq. 25, wheel held) integrated by solve_ivp at rtol 1e-12, the turns as
     # its events on the load's rate k_s v_s + c_s a_s; times agree to 1e-8 of 1/omega (the
     # integration's error, far above the closed form's rounding).
-    from softfall.fast import P, _load_turns, parameters_of
+    from softfall.engine.closed_forms import load_turns
+    from softfall.fast import P, parameters_of
 
     row = parameters_of(paper)
     m_s, k_s, g = row[P["sprung_mass"]], row[P["suspension_stiffness"]], row[P["gravity"]]
     c_s = row[P["suspension_damping"]] = 2.0 * damping_ratio * np.sqrt(k_s * m_s)
     x_eq = m_s * g / k_s
     y = np.array([x_eq + stretch, 0.0, speed, 0.0, 0.0, 0.0])
-    first, spacing = _load_turns(y, row)
+    first, spacing = load_turns(y, row)
     omega = np.sqrt(k_s / m_s)
     horizon = 20.0 / omega
 
@@ -264,17 +265,17 @@ def test_slope_of_the_dense_output():
     # Newton's method on the dense output uses its derivative in theta; second method: central
     # differences of the output itself (a degree-7 polynomial in theta: with a step of 1e-5 the
     # difference's error is ~1e-10 of the coefficients, rounding ~1e-11; tolerance 1e-8).
-    from softfall.fast import _dense, _dense_slope
+    from softfall.engine.dop853 import dense, dense_slope
 
     rcont = np.random.default_rng(3).normal(size=(7, 6))
     step = 1e-5
     for theta in (0.0, 0.2, 0.5, 0.93, 1.0):
         for i in range(6):
             ahead, behind = np.empty(6), np.empty(6)
-            _dense(theta + step, 1.0, np.zeros(6), rcont, ahead)
-            _dense(theta - step, 1.0, np.zeros(6), rcont, behind)
+            dense(theta + step, np.zeros(6), rcont, ahead)
+            dense(theta - step, np.zeros(6), rcont, behind)
             difference = (ahead[i] - behind[i]) / (2 * step)
-            assert _dense_slope(theta, rcont, i) == pytest.approx(difference, rel=1e-8, abs=1e-8)
+            assert dense_slope(theta, rcont, i) == pytest.approx(difference, rel=1e-8, abs=1e-8)
 
 
 def test_fast_engine_returns_the_same_result_object(paper):
@@ -350,3 +351,16 @@ def test_example_sweep_has_10000_cases():
     base, cases, plot = load_sweep(EXAMPLES / "sweep.toml")
     assert len(cases) == 10_000 and plot == ("drop_height", "suspension_damping")
     assert base.name == load_scenario(EXAMPLES / "paper.toml").name
+
+
+def test_dop853_tables_are_scipys():
+    # The engine carries DOP853's tables as data (scipy's module of them is private and may
+    # move); they must be scipy's, bit for bit, for both engines to integrate by one method.
+    dop853_coefficients = pytest.importorskip("scipy.integrate._ivp.dop853_coefficients")
+    from softfall.engine import dop853_tables
+
+    assert dop853_tables.STAGES == dop853_coefficients.N_STAGES
+    assert dop853_tables.EXTENDED == dop853_coefficients.N_STAGES_EXTENDED
+    for name in ("A", "B", "E3", "E5", "D"):
+        np.testing.assert_array_equal(getattr(dop853_tables, name),
+                                      getattr(dop853_coefficients, name), err_msg=name)

@@ -12,20 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import equations as eq
+from .equations import DENSITY_LAW_RANGE, STANDARD_GRAVITY  # noqa: F401 (part of this API)
 from .errors import ExtrapolationWarning
-from .wheel_force import Contact, contact_from_bekker
-
-#: Standard gravity [m/s^2]: Eq. (31)'s kgf to N factor, a unit conversion, not a planet's gravity.
-STANDARD_GRAVITY = 9.80665
-
-#: Mass densities [kg/m^3] over which Eqs. (13-14) are taken as fitted. The paper does not state
-#: the range of its source data [16]; 1500-1800 kg/m^3 is an assumption: the cubic for k_phi
-#: rises monotonically from 1473 kg/m^3 on, and loose-to-dense dry sands lie in this band.
-DENSITY_LAW_RANGE = (1500.0, 1800.0)
-
-#: Coefficients of Eqs. (13) and (14), highest power first, density in g/cm^3.
-_K_C_CUBIC = (54.1103, -297.7516, 533.0698, -312.9684)
-_K_PHI_CUBIC = (6.7547, -20.5060, 16.4391, -1.0548)
+from .wheel_force import Contact
 
 
 def multipass_factor(previous_passes, slip=0.0, k_1=0.1178, k_2=0.1672, k_3=0.0348):
@@ -38,9 +28,8 @@ def multipass_factor(previous_passes, slip=0.0, k_1=0.1178, k_2=0.1672, k_3=0.03
     (docs/model.md): the slip term acts only once there was a previous pass. With ``slip = 0`` this
     is Eqs. (11-12), ``1 + k_3 n_p`` (Table 3). Defaults are Table 2's ``k_1, k_2, k_3``.
     """
-    previous_passes = np.asarray(previous_passes, dtype=float)
-    slip_term = (1.0 - np.exp(-slip / k_1)) * k_2
-    return 1.0 + np.where(previous_passes > 0, slip_term, 0.0) + k_3 * previous_passes
+    return eq.multipass_factor(np.asarray(previous_passes, dtype=float), slip, k_1, k_2,
+                                       k_3)
 
 
 def density_law_units(n):
@@ -49,10 +38,7 @@ def density_law_units(n):
     :math:`u_c = g_0 \, 10^{2(1+n)}`, :math:`u_\phi = g_0 \, 10^{2(2+n)}`, with ``g_0`` the
     standard gravity. Returns ``(u_c, u_phi)``.
     """
-    return (
-        STANDARD_GRAVITY * 10.0 ** (2.0 * (1.0 + n)),
-        STANDARD_GRAVITY * 10.0 ** (2.0 * (2.0 + n)),
-    )
+    return eq.density_law_units(n)
 
 
 def density_law_moduli(density, n, *, warn=True):
@@ -76,10 +62,7 @@ def density_law_moduli(density, n, *, warn=True):
             ExtrapolationWarning,
             stacklevel=2,
         )
-    rho_g_cm3 = density / 1000.0
-    u_c, u_phi = density_law_units(n)
-    return np.polyval(_K_C_CUBIC, rho_g_cm3) * u_c, np.polyval(_K_PHI_CUBIC, rho_g_cm3) * u_phi
-
+    return eq.density_law_moduli(density, n)
 
 
 #: Ways for the soil of a fall to get its stiffness (docs/model.md): name -> meaning.
@@ -133,26 +116,11 @@ def soil_of_fall(
     the unit weight under `gravity` rather than under standard gravity, where the moduli are
     taken to have been measured: ``k_phi`` is multiplied by ``gravity / 9.80665``.
     """
-    previous = fall - 1
-    if stiffness_update == "none":
-        factor = 1.0
-    else:
-        factor = float(multipass_factor(previous, slip, soil.multipass_k1, soil.multipass_k2,
-                                        soil.multipass_k3))
-    density = (soil.density if soil.density is not None else float("nan")) * factor
-    cohesion = soil.cohesion * factor
-    if stiffness_update == "density-law":
-        k_c, k_phi = (float(v) for v in density_law_moduli(density, soil.n, warn=False))
-    else:
-        k_c, k_phi = soil.k_c * factor, soil.k_phi * factor
-    if reece_gravity_scaling:
-        k_phi *= gravity / STANDARD_GRAVITY
-    return FallSoil(
-        fall=fall,
-        density=density,
-        unit_weight=density * gravity,
-        cohesion=cohesion,
-        k_c=k_c,
-        k_phi=k_phi,
-        contact=contact_from_bekker(radius, width, soil.n, k_c, k_phi, soil.diameter_exponent),
-    )
+    density, unit_weight, cohesion, k_c, k_phi, modulus, k_z = eq.fall_soil(
+        float(fall), stiffness_update != "none", stiffness_update == "density-law",
+        reece_gravity_scaling, slip, soil.multipass_k1, soil.multipass_k2, soil.multipass_k3,
+        soil.density if soil.density is not None else float("nan"), soil.cohesion, soil.k_c,
+        soil.k_phi, soil.n, radius, width, gravity, soil.diameter_exponent)
+    return FallSoil(fall=fall, density=float(density), unit_weight=float(unit_weight),
+                    cohesion=float(cohesion), k_c=float(k_c), k_phi=float(k_phi),
+                    contact=Contact(radius, width, soil.n, float(modulus), float(k_z)))

@@ -10,6 +10,7 @@ Three force laws, picked by name from :data:`FORCE_LAWS` (docs/model.md):
     Bekker's pressure at every point of the symmetric contact arc,
     ``F = 2 b r integral_0^theta_1 p(r (cos theta - cos theta_1)) cos theta d theta``.
 
+The equations are :mod:`softfall.equations`' (the fast engine's too), on numpy arrays here.
 SI throughout: sinkage ``s`` [m], radius ``r`` and width ``b`` [m], force [N]. The pressure under
 the wheel's lowest point is ``S_m = K s^n`` with ``K = (k_c/b + k_phi) (2r)^m`` [N/m^(n+2)],
 the Bekker form of Eq. (20) including Meirion-Griffith's diameter factor (Eq. 6).
@@ -22,13 +23,9 @@ import numpy as np
 from scipy.special import gamma as gamma_function
 from scipy.special import roots_jacobi
 
+from . import equations as eq
+from .equations import TRIANGLE_FACTOR
 from .errors import SinkageBeyondRadiusError
-
-#: Eq. (19)'s factor in ``theta_1 = f sqrt(z/r)``. Note that ``2/f = 1.4`` while the fitted slope
-#: 0.98 of Eq. (17)'s bracket gives ``0.98 sqrt(2) = 1.386``, and the exact small-angle limit of
-#: Eq. (17) is ``sqrt(2) = 1.414``: ``f`` is 1.0 % above that limit (docs/model.md:
-#: reported, not hidden).
-TRIANGLE_FACTOR = 1.4286
 
 #: Contact half-angle up to which the triangular stress distribution is taken to hold [rad].
 TRIANGULAR_VALID_ANGLE = np.pi / 4
@@ -54,12 +51,12 @@ class Contact:
 
 def contact_half_angle(sinkage, radius):
     r"""Contact half-angle :math:`\theta_1 = \arccos(1 - s/r)` [rad] (Eq. 18's geometry)."""
-    return np.arccos(1.0 - np.asarray(sinkage, dtype=float) / radius)
+    return eq.contact_half_angle(np.asarray(sinkage, dtype=float), radius)
 
 
 def geometry_factor(radius, width, n, m=0.0, f=TRIANGLE_FACTOR):
     r"""Geometrical constant of Eq. (22): :math:`G = f \sqrt{r} (2r)^m / b^{n-1}`."""
-    return f * np.sqrt(radius) * np.power(2.0 * radius, m) / np.power(width, n - 1.0)
+    return eq.geometry_factor(radius, width, n, m, f)
 
 
 def sinkage_modulus(radius, width, n, k_c_prime_c, k_phi_prime_gamma, m=0.0):
@@ -68,7 +65,7 @@ def sinkage_modulus(radius, width, n, k_c_prime_c, k_phi_prime_gamma, m=0.0):
     ``k_c_prime_c`` is the product ``c k'_c`` [Pa], ``k_phi_prime_gamma`` the product
     ``gamma k'_phi`` [N/m^3]. Returns ``k_z`` [N/m^(n+1/2)].
     """
-    return geometry_factor(radius, width, n, m) * (k_c_prime_c + width * k_phi_prime_gamma)
+    return eq.sinkage_modulus(radius, width, n, k_c_prime_c, k_phi_prime_gamma, m)
 
 
 def contact_from_bekker(radius, width, n, k_c, k_phi, m=0.0):
@@ -76,14 +73,9 @@ def contact_from_bekker(radius, width, n, k_c, k_phi, m=0.0):
 
     Uses Eq. (5) for the Reece products: ``c k'_c = b^(n-1) k_c``, ``gamma k'_phi = b^(n-1) k_phi``.
     """
-    scale = width ** (n - 1.0)
-    return Contact(
-        radius=radius,
-        width=width,
-        n=n,
-        pressure_coefficient=(k_c / width + k_phi) * (2.0 * radius) ** m,
-        k_z=float(sinkage_modulus(radius, width, n, scale * k_c, scale * k_phi, m)),
-    )
+    pressure_coefficient, k_z = eq.contact_moduli(radius, width, n, k_c, k_phi, m)
+    return Contact(radius=radius, width=width, n=n, pressure_coefficient=pressure_coefficient,
+                   k_z=float(k_z))
 
 
 def beyond_radius(sinkage, radius) -> SinkageBeyondRadiusError:
@@ -102,7 +94,9 @@ def _check_within_radius(sinkage, radius):
 def normal_force_triangular(sinkage, contact: Contact):
     r"""Paper's wheel force, Eq. (24): :math:`F = k_z s^{n+1/2}` [N]."""
     _check_within_radius(sinkage, contact.radius)
-    return contact.k_z * np.power(sinkage, contact.n + 0.5)
+    with np.errstate(divide="ignore"):  # (s = 0: exp(-inf) = 0)
+        return eq.triangular_force(np.asarray(sinkage, dtype=float), contact.k_z,
+                                           contact.n)
 
 
 def normal_force_triangular_exact(sinkage, contact: Contact):
@@ -114,9 +108,11 @@ def normal_force_triangular_exact(sinkage, contact: Contact):
     _check_within_radius(sinkage, contact.radius)
     sinkage = np.asarray(sinkage, dtype=float)
     theta_1 = contact_half_angle(sinkage, contact.radius)
-    pressure = contact.pressure_coefficient * np.power(sinkage, contact.n)
     safe_theta = np.where(theta_1 > 0, theta_1, 1.0)
-    return np.where(theta_1 > 0, 2.0 * contact.width * pressure * sinkage / safe_theta, 0.0)
+    with np.errstate(divide="ignore"):
+        force = eq.triangular_exact_force(sinkage, safe_theta, contact.width,
+                                                  contact.pressure_coefficient, contact.n)
+    return np.where(theta_1 > 0, force, 0.0)
 
 
 @lru_cache(maxsize=64)
@@ -131,23 +127,15 @@ def normal_force_bekker_arc(sinkage, contact: Contact, nodes: int = ARC_QUADRATU
     .. math:: F = 2 b r \int_0^{\theta_1} K \left[r(\cos\theta - \cos\theta_1)\right]^n
               \cos\theta \, d\theta
 
-    With :math:`\theta = \theta_1 (1+x)/2` the integrand is :math:`(1-x)^n` times an analytic
-    function of ``x``, integrated by Gauss-Jacobi quadrature (weight :math:`(1-x)^n`), exact to
+    Integrated by Gauss-Jacobi quadrature (:func:`softfall.equations.arc_force`), exact to
     rounding for ``nodes = 24`` (checked against adaptive quadrature in the tests).
     """
     _check_within_radius(sinkage, contact.radius)
-    sinkage = np.asarray(sinkage, dtype=float)
-    n, r = contact.n, contact.radius
-    x, w = jacobi_rule(float(n), nodes)
-    theta_1 = contact_half_angle(sinkage, r)[..., None]
-    u = 0.5 * (1.0 + x)
-    # cos(theta_1 u) - cos(theta_1) = 2 sin(theta_1 (1+u)/2) sin(theta_1 (1-u)/2), and
-    # sin(theta_1 (1-u)/2) = (1-x) (theta_1/4) sinc, which takes the weight's (1-x) out.
-    half_gap = theta_1 * (1.0 - x) / 4.0
-    smooth = 2.0 * np.sin(theta_1 * (1.0 + u) / 2.0) * (theta_1 / 4.0) * np.sinc(half_gap / np.pi)
-    integrand = np.power(r * smooth, n) * np.cos(theta_1 * u)
-    integral = 0.5 * theta_1[..., 0] * (integrand @ w)
-    return 2.0 * contact.width * r * contact.pressure_coefficient * integral
+    theta_1 = contact_half_angle(sinkage, contact.radius)
+    x, w = jacobi_rule(float(contact.n), nodes)
+    force = eq.arc_force(np.where(theta_1 > 0, theta_1, 1.0), contact.radius,
+                                 contact.width, contact.pressure_coefficient, contact.n, x, w)
+    return np.where(theta_1 > 0, force, 0.0)
 
 
 def bekker_arc_small_angle_factor(n):
@@ -204,10 +192,10 @@ def wong_unloading_line(law, contact: Contact, z_a: float, k_0: float, k_ua: flo
     of the two, the least that keeps the line under the virgin curve; the paper is silent on it.
     """
     force_a = float(law(z_a, contact))
-    pressure_a = contact.pressure_coefficient * z_a**contact.n
-    wong_slope = force_a * (k_0 + k_ua * z_a) / pressure_a
     step = 1e-6 * z_a  # second-order backward difference, never past z_A
-    tangent = float(3 * law(z_a, contact) - 4 * law(z_a - step, contact)
-                    + law(z_a - 2 * step, contact)) / (2 * step)
-    floor = max(force_a / z_a, tangent)
-    return UnloadingLine(z_a, force_a, max(wong_slope, floor)), wong_slope < floor
+    tangent = eq.backward_tangent(force_a, float(law(z_a - step, contact)),
+                                          float(law(z_a - 2 * step, contact)), step)
+    slope, raised = eq.unloading_slope(
+        force_a, float(eq.power(z_a, contact.n)) * contact.pressure_coefficient, z_a,
+        k_0, k_ua, tangent)
+    return UnloadingLine(z_a, force_a, float(slope)), bool(raised)

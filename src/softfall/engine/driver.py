@@ -1,0 +1,123 @@
+"""A case from start to end as a state machine over the stages, and many cases in one call.
+
+A case's whole state is three arrays (softfall.engine.layout): its record `state` (stage,
+time, fall, soil, surface and Wong's line, counters, energy audit), its state vector `y` and a
+workspace. :func:`start_case` sets them at first contact; :func:`advance` carries the case
+through one stage (:mod:`softfall.engine.stages`), which leaves the next stage in the record;
+:func:`simulate_case` advances until the stage is DONE.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .contact import shortest_period, soil_of_fall, store_soil
+from .layout import (
+    BAD_ARRAYS,
+    COMPILED,
+    DONE,
+    DWELL,
+    ELASTIC,
+    EXTRAPOLATED,
+    FALL_FIELDS,
+    PARAMETERS,
+    S_AUDIT_DEVIATION,
+    S_AUDIT_LARGEST,
+    S_COUNT,
+    S_DENSITY,
+    S_E0,
+    S_ERROR,
+    S_FLAGS,
+    S_H_LAST,
+    S_K_Z,
+    S_MAX_STEP,
+    S_NEEDED,
+    S_SAMPLES,
+    S_STAGE,
+    S_TERMINATION,
+    SAMPLE_FIELDS,
+    SINKAGE,
+    STATE_SIZE,
+    STEP_FRACTION,
+    W_ATOL,
+    WORK_ROWS,
+)
+from .records import open_fall
+from .stages import dwell_stage, elastic_stage, flight_stage, sinkage_stage
+
+
+@njit(**COMPILED)
+def start_case(p, falls, state, y, work):
+    """A case at first contact: the wheel at the surface at its drop's speed, fall 1 open."""
+    m_s, m_us, g, radius, rtol = p[0], p[1], p[4], p[5], p[21]
+    v0 = math.sqrt(2.0 * g * p[7])
+    length = max(radius, p[7], 1e-3)
+    speed = max(v0, math.sqrt(g * length))
+    energy_scale = (m_s + m_us) * speed * speed
+    atol = work[W_ATOL]
+    atol[0], atol[1], atol[2], atol[3] = length, length, speed, speed
+    atol[4], atol[5] = energy_scale, energy_scale
+    for i in range(6):
+        atol[i] *= rtol * 1e-2
+    state[:] = 0.0
+    state[S_E0] = 0.5 * (m_s + m_us) * v0 * v0
+    state[S_FLAGS] = EXTRAPOLATED if store_soil(state, soil_of_fall(p, 1)) else 0
+    state[S_MAX_STEP] = STEP_FRACTION * shortest_period(p, state[S_K_Z])
+    state[S_H_LAST] = state[S_MAX_STEP] * 1e-2  # a stage's first step: the last one, else small
+    state[S_AUDIT_LARGEST] = 1e-300
+    state[S_STAGE] = SINKAGE
+    y[0], y[1], y[2], y[3], y[4], y[5] = 0.0, 0.0, v0, v0, 0.0, 0.0
+    open_fall(falls[0], 1.0, 0.0, y, 0.0, state[S_DENSITY:S_DENSITY + 7])
+    state[S_COUNT] = 1
+
+
+@njit(**COMPILED)
+def advance(p, nodes, weights, falls, samples, state, y, work):
+    """Carry a case through its current stage, to the next (or DONE)."""
+    stage = int(state[S_STAGE])
+    if stage == SINKAGE:
+        sinkage_stage(p, nodes, weights, falls, samples, state, y, work)
+    elif stage == ELASTIC:
+        elastic_stage(p, nodes, weights, falls, samples, state, y, work)
+    elif stage == DWELL:
+        dwell_stage(p, nodes, weights, falls, samples, state, y, work)
+    else:
+        flight_stage(p, nodes, weights, falls, samples, state, y, work)
+
+
+@njit(**COMPILED)
+def simulate_case(p, nodes, weights, falls, samples):
+    """Run one case; fills `falls` (max_falls x len(FALL_FIELDS)) and, if it has rows,
+    `samples` (rows x len(SAMPLE_FIELDS)).
+
+    Returns ``(falls recorded, termination code, error code, warning flags, energy residual,
+    samples recorded, samples needed, soil work at the end)``. The run's table must hold its
+    falls: it never writes outside it, whatever the row says.
+    """
+    if min(int(p[22]), falls.shape[0]) < 1 or falls.shape[1] < len(FALL_FIELDS):
+        return 0, 0, BAD_ARRAYS, 0, 0.0, 0, 0, 0.0
+    state, y, work = np.empty(STATE_SIZE), np.empty(6), np.empty((WORK_ROWS, 6))
+    start_case(p, falls, state, y, work)
+    while state[S_STAGE] != DONE:
+        advance(p, nodes, weights, falls, samples, state, y, work)
+    return (int(state[S_COUNT]), int(state[S_TERMINATION]), int(state[S_ERROR]),
+            int(state[S_FLAGS]), state[S_AUDIT_DEVIATION] / state[S_AUDIT_LARGEST],
+            int(state[S_SAMPLES]), int(state[S_NEEDED]), y[4])
+
+
+@njit(**COMPILED)
+def simulate_rows(parameters, nodes, weights, falls, summary):
+    """Run every row of `parameters` in turn, without the GIL (so that threads run rows side by
+    side); fills `falls` (cases x max_falls x fields) and `summary` (cases x 6: falls,
+    termination, error, flags, residual, final soil work)."""
+    cases = parameters.shape[0]
+    if (parameters.shape[1] < len(PARAMETERS) or nodes.shape[0] < cases
+            or weights.shape[0] < cases or nodes.shape[1] != weights.shape[1]
+            or falls.shape[0] < cases or summary.shape[0] < cases or summary.shape[1] < 6):
+        raise ValueError("simulate_rows: the arrays do not fit the parameter rows")
+    empty = np.empty((0, len(SAMPLE_FIELDS)))
+    for case in range(cases):
+        result = simulate_case(parameters[case], nodes[case], weights[case], falls[case], empty)
+        summary[case, 0], summary[case, 1], summary[case, 2] = result[0], result[1], result[2]
+        summary[case, 3], summary[case, 4], summary[case, 5] = result[3], result[4], result[7]

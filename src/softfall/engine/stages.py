@@ -1,0 +1,543 @@
+"""The stages of a fall, each a function that carries a case's state (softfall.engine.layout:
+the state record, the state vector y and a workspace) to the stage's end and sets the next
+stage: sinkage on the virgin curve and Wong's elastic line (integrated), dwell and flight
+(closed forms), and the touch-down that opens a fall."""
+
+import math
+
+from numba import njit
+
+from .closed_forms import dwell_state, flight_piece, flight_state, load, load_turns
+from .contact import law_force, soil_of_fall, store_soil, unloading_line
+from .dop853 import dense, dense_rows, inverse_eighth_root, next_step, rhs, step
+from .dop853_tables import EXTENDED, STAGES
+from .events import (
+    DWELL_REST,
+    IN_DWELL,
+    IN_FLIGHT,
+    LINE_REST,
+    LOAD,
+    ON_STEP,
+    SPEED_TURN,
+    STAND_IN,
+    WHEEL_DEPTH,
+    WHEEL_SPEED,
+    crossed,
+    event_value,
+    root,
+)
+from .layout import (
+    BEYOND_RADIUS,
+    COMPILED,
+    DONE,
+    DWELL,
+    ELASTIC,
+    EXTRAPOLATED,
+    F_APEX,
+    F_APEX_TIME,
+    F_DWELL_END,
+    F_DWELL_START,
+    F_FORCE_MAX,
+    F_IMPACT_LOSS,
+    F_LIFTOFF_TIME,
+    F_RUT_DEPTH,
+    F_SINKAGE_MAX,
+    F_SINKAGE_MAX_TIME,
+    INLINED,
+    LINE_RAISED,
+    LOAD_TOLERANCE,
+    MAX_FALLS,
+    MAX_STEPS,
+    PULL_OUT,
+    REST,
+    S_ASCENDING,
+    S_AUDIT_DEVIATION,
+    S_COUNT,
+    S_DEEPEST,
+    S_DENSITY,
+    S_E0,
+    S_ERROR,
+    S_FLAGS,
+    S_H_LAST,
+    S_IMPACT,
+    S_K_Z,
+    S_LINE_DEPTH,
+    S_MAX_STEP,
+    S_NEEDED,
+    S_PRESSURE_COEFFICIENT,
+    S_SAMPLES,
+    S_STAGE,
+    S_STEPS,
+    S_SURFACE,
+    S_TERMINATION,
+    S_TIME,
+    SINKAGE,
+    STEP_BUDGET,
+    STEP_FRACTION,
+    W_ATOL,
+    W_GA,
+    W_GB,
+    W_NEW,
+    W_PROBE,
+    W_RCONT,
+    W_REST,
+    W_STAGES,
+    W_START,
+    W_TRIAL,
+    WIDE_CONTACT,
+    WIDE_CONTACT_ERROR,
+)
+from .records import interior_samples, open_fall, sample
+
+
+@njit(**INLINED)
+def finish(state, termination=0, error=0):
+    """End the run: how it ended (TERMINATIONS; 0: t_end) and its error (0: none, or kept)."""
+    state[S_STAGE] = DONE
+    state[S_TERMINATION] = termination
+    if error:
+        state[S_ERROR] = error
+
+
+@njit(**INLINED)
+def step_event(stage, candidate, ascending, surface, radius, line):
+    """Event `candidate` (0-2) of an integrated stage: (kind, level, direction; kind -1: none).
+    Sinkage: the deepest point (0), the radius reached (1). Wong's line: its end (0: the release
+    rising, z_A sinking), the wheel's turn (1), rest (2)."""
+    if stage == SINKAGE:
+        if candidate == 0:
+            return WHEEL_SPEED, 0.0, -1
+        if candidate == 1:
+            return WHEEL_DEPTH, surface + radius, 1
+        return -1, 0.0, 0
+    if candidate == 2:
+        return LINE_REST, 0.0, 1
+    if ascending:  # release from the line, or the wheel's highest point
+        if candidate == 1:
+            return WHEEL_SPEED, 0.0, 1
+        return WHEEL_DEPTH, line[0] - line[1] / line[2], -1
+    if candidate == 1:  # back onto the virgin curve, or the wheel's deepest point
+        return WHEEL_SPEED, 0.0, -1
+    return WHEEL_DEPTH, line[0], 1
+
+
+@njit(**INLINED)
+def step_events(stage, ascending, first_step, y, y_new, h, p, surface, pressure_coefficient,
+                k_z, line, nodes, weights, x_eq, rest, work):
+    """The earliest event inside an accepted step y -> y_new of an integrated stage, located on
+    the dense output (whose rows it leaves in the workspace): (theta, candidate; theta > 1 and
+    -1 if none)."""
+    stages, rcont = work[W_STAGES:W_STAGES + EXTENDED], work[W_RCONT:W_RCONT + 7]
+    trial, probe = work[W_TRIAL], work[W_PROBE]
+    dense_ready = False
+    best, fired = 2.0, -1
+    for candidate in range(3):
+        kind, level, direction = step_event(stage, candidate, ascending, surface, p[5], line)
+        if kind < 0:
+            continue
+        g0 = event_value(kind, y, p, level, x_eq, rest)
+        g1 = event_value(kind, y_new, p, level, x_eq, rest)
+        if g0 == 0.0 and first_step:
+            g0 = -direction * STAND_IN  # a piece starts on its boundary, not past it
+        if not crossed(g0, g1, direction):
+            continue
+        if not dense_ready:
+            dense_rows(y, y_new, h, stages, p, stage, surface, pressure_coefficient, k_z, line,
+                       nodes, weights, trial, rcont)
+            dense_ready = True
+        at = root(ON_STEP, 0.0, 1.0, g0, g1, y, rcont, p, kind, level, x_eq, rest, probe, 1e-15)
+        if at < best:
+            best, fired = at, candidate
+    if stage == SINKAGE and fired != 0 and stages[0, 3] < 0.0 <= stages[STAGES, 3]:
+        # the wheel's speed is least inside the step: if below zero there, the deepest point
+        # was passed and left inside it (a shallow dip through zero, which no step bound
+        # resolves), as the reference engine checks too
+        if not dense_ready:
+            dense_rows(y, y_new, h, stages, p, stage, surface, pressure_coefficient, k_z, line,
+                       nodes, weights, trial, rcont)
+        turn = root(ON_STEP, 0.0, 1.0, h * stages[0, 3], h * stages[STAGES, 3], y, rcont, p,
+                    SPEED_TURN, 0.0, x_eq, rest, probe, 1e-15)
+        dense(turn, y, rcont, probe)
+        if probe[3] < 0.0:
+            at = root(ON_STEP, 0.0, turn, max(y[3], STAND_IN), probe[3], y, rcont, p,
+                      WHEEL_SPEED, 0.0, x_eq, rest, probe, 1e-15)
+            if at < best:
+                best, fired = at, 0
+    if stage == ELASTIC and fired == 1:
+        # a turn beyond the line's end: the end was passed and left in this step
+        boundary = line[0] - line[1] / line[2] if ascending else line[0]
+        dense(best, y, rcont, probe)
+        if (probe[1] > boundary) != ascending and probe[1] != boundary:
+            best = root(ON_STEP, 0.0, best, y[1] - boundary, probe[1] - boundary, y, rcont, p,
+                        WHEEL_DEPTH, boundary, x_eq, rest, probe, 1e-15)
+            fired = 0
+    return best, fired
+
+
+@njit(**COMPILED)
+def integrate(p, nodes, weights, samples, state, y, work):
+    """Carry a sinkage or elastic stage by DOP853 with error control, from the state's time to
+    the stage's first event or t_end: returns the event's candidate (:func:`step_event`), or -1
+    at t_end or when the step budget ran out (then the state's error says so)."""
+    stage, ascending = int(state[S_STAGE]), state[S_ASCENDING] != 0
+    t, surface, count, impact = state[S_TIME], state[S_SURFACE], state[S_COUNT], state[S_IMPACT]
+    pressure_coefficient, k_z, e0 = state[S_PRESSURE_COEFFICIENT], state[S_K_Z], state[S_E0]
+    n_samples, needed, steps = int(state[S_SAMPLES]), int(state[S_NEEDED]), int(state[S_STEPS])
+    line = state[S_LINE_DEPTH:S_LINE_DEPTH + 3]
+    audit = state[S_AUDIT_DEVIATION:S_AUDIT_DEVIATION + 2]
+    stages, y_new, rest, atol = work[W_STAGES:W_STAGES + EXTENDED], work[W_NEW], work[W_REST], \
+        work[W_ATOL]
+    m_us, k_s, t_end, rtol = p[1], p[2], p[20], p[21]
+    x_eq = p[0] * p[4] / k_s
+    stage_step = state[S_MAX_STEP]
+    if stage == ELASTIC:  # Wong's line is a spring, often stiffer than the virgin curve
+        stage_step = min(stage_step, STEP_FRACTION * 2.0 * math.pi / math.sqrt((line[2] + k_s)
+                                                                              / m_us))
+    h = min(state[S_H_LAST], stage_step)
+    if stage == SINKAGE and y[1] <= surface and y[3] > 0.0:
+        # touch-down: F ~ k_z s^q (q = n + 1/2) is not smooth at s = 0; a first step whose soil
+        # impulse, k_z v^q h^(q+1) / (q+1), is rtol of the wheel's momentum
+        q = p[8] + 0.5
+        h = min(h, (rtol * m_us * (q + 1.0) / (k_z * y[3] ** (q - 1.0))) ** (1.0 / (q + 1.0)))
+    force = rhs(y, p, stage, surface, pressure_coefficient, k_z, line, nodes, weights, stages, 0)
+    if t > 0.0:  # each piece opens with its first state, as in the reference engine
+        n_samples = sample(t, y, force, max(y[1] - surface, 0.0), stage, count, impact, p, e0,
+                           audit, samples, n_samples)
+        needed += 1
+    fired = -1
+    first_step, rejected = True, False
+    while True:
+        steps += 1
+        if t >= t_end or steps > MAX_STEPS:
+            if steps > MAX_STEPS:
+                state[S_ERROR] = STEP_BUDGET
+            break
+        h = min(h, stage_step, t_end - t)
+        err, end_force = step(y, h, p, stage, surface, pressure_coefficient, k_z, line, nodes,
+                              weights, stages, y_new, atol, rtol)
+        if not err <= 1.0:
+            h *= max(0.2, 0.9 * inverse_eighth_root(err)) if err == err else 0.2
+            rejected = True
+            continue
+        best, fired = step_events(stage, ascending, first_step, y, y_new, h, p, surface,
+                                  pressure_coefficient, k_z, line, nodes, weights, x_eq, rest,
+                                  work)
+        if fired >= 0:  # the event's state, and f there; else FSAL: the last stage is f(y_new)
+            dense(best, y, work[W_RCONT:W_RCONT + 7], y_new)
+            force = rhs(y_new, p, stage, surface, pressure_coefficient, k_z, line, nodes,
+                        weights, stages, STAGES)
+            t += best * h
+        else:
+            force = end_force
+            t += h
+        for i in range(6):
+            y[i] = y_new[i]
+            stages[0, i] = stages[STAGES, i]
+        n_samples = sample(t, y, force, max(y[1] - surface, 0.0), stage, count, impact, p, e0,
+                           audit, samples, n_samples)
+        needed += 1
+        if fired >= 0:
+            break
+        first_step = False
+        state[S_H_LAST] = h
+        h = next_step(h, err, rejected, stage_step)
+        rejected = False
+    state[S_TIME], state[S_SAMPLES], state[S_NEEDED], state[S_STEPS] = t, n_samples, needed, \
+        steps
+    return fired
+
+
+@njit(**COMPILED)
+def sinkage_stage(p, nodes, weights, falls, samples, state, y, work):
+    """The wheel sinks on the virgin curve to its deepest point; then Wong's line (memory
+    "wong"), pull-out (the load pulls the wheel up) or dwell."""
+    fired = integrate(p, nodes, weights, samples, state, y, work)
+    if fired < 0:
+        finish(state)
+        return
+    if fired == 1:
+        finish(state, error=BEYOND_RADIUS)
+        return
+    t, surface, record = state[S_TIME], state[S_SURFACE], falls[int(state[S_COUNT]) - 1]
+    radius, n, law = p[5], p[8], int(p[23])
+    pressure_coefficient, k_z = state[S_PRESSURE_COEFFICIENT], state[S_K_Z]
+    y[3] = 0.0
+    depth = y[1] - surface
+    if depth >= record[F_SINKAGE_MAX] or math.isnan(record[F_FORCE_MAX]):
+        record[F_SINKAGE_MAX], record[F_SINKAGE_MAX_TIME] = depth, t
+        record[F_FORCE_MAX] = law_force(law, depth, radius, p[6], n, pressure_coefficient, k_z,
+                                        nodes, weights)
+    if law != 2 and depth > radius * (1.0 - math.cos(math.pi / 4)):
+        if p[27] != 0:
+            finish(state, error=WIDE_CONTACT_ERROR)
+            return
+        state[S_FLAGS] = int(state[S_FLAGS]) | WIDE_CONTACT
+    state[S_DEEPEST] = max(state[S_DEEPEST], y[1])
+    if int(p[24]) == 2:  # Wong's unloading line from z_A
+        force, slope, raised = unloading_line(p, y[1], pressure_coefficient, k_z, nodes, weights)
+        if raised:
+            state[S_FLAGS] = int(state[S_FLAGS]) | LINE_RAISED
+        state[S_LINE_DEPTH], state[S_LINE_DEPTH + 1], state[S_LINE_DEPTH + 2] = y[1], force, slope
+        state[S_STAGE], state[S_ASCENDING] = ELASTIC, 1.0
+    elif load(y, p) < -LOAD_TOLERANCE * (p[0] + p[1]) * p[4]:
+        record[F_DWELL_START] = record[F_DWELL_END] = t
+        state[S_STAGE] = PULL_OUT
+    else:
+        state[S_STAGE] = DWELL
+
+
+@njit(**COMPILED)
+def elastic_stage(p, nodes, weights, falls, samples, state, y, work):
+    """On Wong's line (F_A at z_A, falling to zero at the release depth) between turns of the
+    wheel, z_us monotone in each: to rest on it, back onto the virgin curve past z_A, or off it
+    at the release depth (pull-out)."""
+    line, rest = state[S_LINE_DEPTH:S_LINE_DEPTH + 3], work[W_REST]
+    z_a, release = line[0], line[0] - line[1] / line[2]
+    z_eq = release + (p[0] + p[1]) * p[4] / line[2]
+    rest[0], rest[1] = line[2], z_eq
+    # the rest margin (kind LINE_REST): energy below that of reaching either end of the line
+    rest[2] = 0.5 * line[2] * min(z_a - z_eq, z_eq - release) ** 2 if release < z_eq < z_a \
+        else -1e300
+    if event_value(LINE_REST, y, p, 0.0, p[0] * p[4] / p[2], rest) > 0:
+        finish(state, REST)
+        return
+    fired = integrate(p, nodes, weights, samples, state, y, work)
+    ascending = state[S_ASCENDING] != 0
+    if fired < 0 or fired == 2:
+        finish(state, REST if fired == 2 else 0)
+    elif fired == 1:
+        record = falls[int(state[S_COUNT]) - 1]
+        if not ascending and y[1] > record[F_SINKAGE_MAX]:
+            record[F_SINKAGE_MAX], record[F_SINKAGE_MAX_TIME] = y[1], state[S_TIME]
+            record[F_FORCE_MAX] = max(0.0, line[1] - line[2] * (line[0] - y[1]))
+        state[S_ASCENDING] = 0.0 if ascending else 1.0
+    else:
+        state[S_STAGE] = PULL_OUT if ascending else SINKAGE
+
+
+@njit(**COMPILED)
+def dwell_stage(p, nodes, weights, falls, samples, state, y, work):
+    """The wheel held by the soil while the sprung mass oscillates on it (closed form), in
+    pieces from turn to turn of the load (so that the load is monotone in each): until it
+    pulls the wheel out (load below zero), sinks it again (load above the virgin curve's force
+    F_max there) or provably never does either (rest)."""
+    t, surface, count, impact = state[S_TIME], state[S_SURFACE], state[S_COUNT], state[S_IMPACT]
+    e0, n_samples = state[S_E0], int(state[S_SAMPLES])
+    needed, steps = int(state[S_NEEDED]), int(state[S_STEPS])
+    audit = state[S_AUDIT_DEVIATION:S_AUDIT_DEVIATION + 2]
+    trial, probe, y_start = work[W_TRIAL], work[W_PROBE], work[W_START]
+    ga, gb, rest, rcont = work[W_GA], work[W_GB], work[W_REST], work[W_RCONT:W_RCONT + 7]
+    record, t_end = falls[int(count) - 1], p[20]
+    x_eq, pull = p[0] * p[4] / p[2], -LOAD_TOLERANCE * (p[0] + p[1]) * p[4]
+    dwell_step = STEP_FRACTION * 2.0 * math.pi / math.sqrt(p[2] / p[0])
+    if math.isnan(record[F_DWELL_START]):
+        record[F_DWELL_START] = t
+    force_max = law_force(int(p[23]), y[1] - surface, p[5], p[6], p[8],
+                          state[S_PRESSURE_COEFFICIENT], state[S_K_Z], nodes, weights)
+    if event_value(DWELL_REST, y, p, force_max, x_eq, rest) > 0:
+        record[F_DWELL_END] = t
+        finish(state, REST)
+        return
+    n_samples = sample(t, y, load(y, p), max(y[1] - surface, 0.0), DWELL, count, impact, p, e0,
+                       audit, samples, n_samples)
+    needed += 1
+    fired = -1
+    t0, ta = t, 0.0
+    y_start[:] = y
+    ga[0] = event_value(LOAD, y, p, pull, x_eq, rest)
+    ga[1] = event_value(LOAD, y, p, force_max, x_eq, rest)
+    ga[2] = event_value(DWELL_REST, y, p, force_max, x_eq, rest)
+    turn, turn_spacing = load_turns(y, p)
+    while fired < 0 and t0 + ta < t_end:
+        steps += 1
+        if steps > MAX_STEPS:
+            state[S_ERROR] = STEP_BUDGET
+            break
+        tb = min(turn, t_end - t0)
+        if tb == turn:
+            turn += turn_spacing
+        dwell_state(tb, y_start, p, probe)
+        gb[0] = event_value(LOAD, probe, p, pull, x_eq, rest)
+        gb[1] = event_value(LOAD, probe, p, force_max, x_eq, rest)
+        gb[2] = event_value(DWELL_REST, probe, p, force_max, x_eq, rest)
+        best = 1e300
+        for candidate in range(3):  # pull-out, sinking again, rest
+            if not crossed(ga[candidate], gb[candidate], -1 if candidate == 0 else 1):
+                continue
+            hi = root(IN_DWELL, ta, tb, ga[candidate], gb[candidate], y_start, rcont, p,
+                      DWELL_REST if candidate == 2 else LOAD, pull if candidate == 0
+                      else force_max, x_eq, rest, trial, 1e-15 * max(1.0, t0))
+            if hi < best:
+                best, fired = hi, candidate
+        t_stop = best if fired >= 0 else tb
+        if samples.shape[0] > 0:
+            n_samples, added = interior_samples(IN_DWELL, t0, ta, t_stop, dwell_step, y_start,
+                                                p, surface, count, impact, e0, audit, samples,
+                                                n_samples, trial)
+            needed += added
+        # the piece's end: `probe`, unless an event came first (no helper here: numba keeps the
+        # reference counts of arrays passed through nested inlined helpers, ~10% of a run)
+        if fired < 0:
+            for i in range(6):
+                y[i] = probe[i]
+        else:
+            dwell_state(t_stop, y_start, p, y)
+        n_samples = sample(t0 + t_stop, y, load(y, p), max(y[1] - surface, 0.0), DWELL, count,
+                           impact, p, e0, audit, samples, n_samples)
+        t = t0 + t_stop
+        needed += 1
+        ta = t_stop
+        for i in range(3):
+            ga[i] = gb[i]
+    record[F_DWELL_END] = t
+    state[S_TIME], state[S_SAMPLES], state[S_NEEDED], state[S_STEPS] = t, n_samples, needed, \
+        steps
+    if fired < 0 or fired == 2:
+        finish(state, REST if fired == 2 else 0)
+    else:
+        state[S_STAGE] = SINKAGE if fired == 1 else PULL_OUT
+
+
+@njit(**COMPILED)
+def flight_leg(p, samples, state, y, work, touch_depth, rising):
+    """One leg of a flight (closed form) in certified pieces (:func:`flight_piece`): rising, to
+    the wheel's highest point (returns 0); falling, to the touch at `touch_depth` (0) or a
+    lowest point above it (1). -1: t_end, or the step budget ran out."""
+    t, surface, count, impact = state[S_TIME], state[S_SURFACE], state[S_COUNT], state[S_IMPACT]
+    e0, n_samples = state[S_E0], int(state[S_SAMPLES])
+    needed, steps = int(state[S_NEEDED]), int(state[S_STEPS])
+    audit = state[S_AUDIT_DEVIATION:S_AUDIT_DEVIATION + 2]
+    trial, probe, y_start, rest = work[W_TRIAL], work[W_PROBE], work[W_START], work[W_REST]
+    rcont = work[W_RCONT:W_RCONT + 7]
+    t_end, x_eq = p[20], p[0] * p[4] / p[2]
+    flight_step = STEP_FRACTION * 2.0 * math.pi / math.sqrt(p[2] * (1.0 / p[0] + 1.0 / p[1]))
+    t0, ta, fired = t, 0.0, -1
+    y_start[:] = y
+    while fired < 0 and t0 + ta < t_end:
+        steps += 1
+        if steps > MAX_STEPS:
+            state[S_ERROR] = STEP_BUDGET
+            break
+        tb = min(ta + flight_piece(y, p, touch_depth, flight_step), t_end - t0)
+        flight_state(tb, y_start, p, probe)
+        best = 1e300
+        for candidate in range(1 if rising else 2):
+            if rising:
+                kind, level, direction = WHEEL_SPEED, 0.0, 1
+            elif candidate == 0:
+                kind, level, direction = WHEEL_DEPTH, touch_depth, 1
+            else:
+                kind, level, direction = WHEEL_SPEED, 0.0, -1
+            g_a = event_value(kind, y, p, level, x_eq, rest)
+            g_b = event_value(kind, probe, p, level, x_eq, rest)
+            if g_a == 0.0 and ta == 0.0:
+                g_a = -direction * STAND_IN  # a piece starts on its boundary
+            if not crossed(g_a, g_b, direction):
+                continue
+            hi = root(IN_FLIGHT, ta, tb, g_a, g_b, y_start, rcont, p, kind, level, x_eq, rest,
+                      trial, 1e-15 * max(1.0, t0))
+            if hi < best:
+                best, fired = hi, candidate
+        t_stop = best if fired >= 0 else tb
+        if fired == 1 and not rising:
+            # a lowest point: if below the touch depth, the touch was passed and left inside
+            # this interval; it is found between its start and the turn
+            flight_state(t_stop, y_start, p, trial)
+            if trial[1] > touch_depth:
+                t_stop = root(IN_FLIGHT, ta, t_stop, y[1] - touch_depth, trial[1] - touch_depth,
+                              y_start, rcont, p, WHEEL_DEPTH, touch_depth, x_eq, rest, trial,
+                              1e-15 * max(1.0, t0))
+                fired = 0
+        if samples.shape[0] > 0:
+            n_samples, added = interior_samples(IN_FLIGHT, t0, ta, t_stop, flight_step, y_start,
+                                                p, surface, count, impact, e0, audit, samples,
+                                                n_samples, trial)
+            needed += added
+        if fired < 0:  # the piece's end, as in dwell
+            for i in range(6):
+                y[i] = probe[i]
+        else:
+            flight_state(t_stop, y_start, p, y)
+        n_samples = sample(t0 + t_stop, y, 0.0, 0.0, PULL_OUT, count, impact, p, e0, audit,
+                           samples, n_samples)
+        t = t0 + t_stop
+        needed += 1
+        ta = t_stop
+    state[S_TIME], state[S_SAMPLES], state[S_NEEDED], state[S_STEPS] = t, n_samples, needed, \
+        steps
+    return fired
+
+
+@njit(**COMPILED)
+def flight_stage(p, nodes, weights, falls, samples, state, y, work):
+    """Lift-off: the fall's contact ends and the soil of the next fall is set; then the flight,
+    leg by leg (up to a highest point, down to the touch or a lowest point above the soil, and
+    so on), and the touch-down that opens the next fall."""
+    count, memory = int(state[S_COUNT]), int(p[24])
+    record = falls[count - 1]
+    record[F_LIFTOFF_TIME], record[F_RUT_DEPTH] = state[S_TIME], y[1]
+    if store_soil(state, soil_of_fall(p, count + 1)):
+        state[S_FLAGS] = int(state[S_FLAGS]) | EXTRAPOLATED
+    if memory == 0:
+        touch_depth = y[1]
+    elif memory == 1:
+        touch_depth = state[S_DEEPEST]
+    else:
+        line = state[S_LINE_DEPTH:S_LINE_DEPTH + 3]
+        touch_depth = line[0] - line[1] / line[2]
+    rising = True
+    while True:
+        state[S_SAMPLES] = sample(state[S_TIME], y, 0.0, 0.0, PULL_OUT, count, state[S_IMPACT], p,
+                                  state[S_E0], state[S_AUDIT_DEVIATION:S_AUDIT_DEVIATION + 2],
+                                  samples, int(state[S_SAMPLES]))
+        state[S_NEEDED] += 1
+        if not rising and y[1] >= touch_depth:
+            break  # a highest point not above the touch depth touches there
+        fired = flight_leg(p, samples, state, y, work, touch_depth, rising)
+        if fired < 0:
+            finish(state)
+            return
+        if rising:
+            if math.isnan(record[F_APEX]) or record[F_RUT_DEPTH] - y[1] > record[F_APEX]:
+                record[F_APEX], record[F_APEX_TIME] = record[F_RUT_DEPTH] - y[1], state[S_TIME]
+            rising = False
+        elif fired == 0:
+            break
+        else:
+            rising = True
+    touch_down(p, nodes, weights, falls, state, y)
+
+
+@njit(**COMPILED)
+def touch_down(p, nodes, weights, falls, state, y):
+    """The wheel touches the soil: a new fall opens, on the surface the memory gives; with
+    plastic memory the wheel's momentum is lost into the soil (an impact) and it is held,
+    sinks or is pulled out at once by the load."""
+    count, memory = int(state[S_COUNT]), int(p[24])
+    if count >= min(int(p[22]), falls.shape[0]):
+        finish(state, MAX_FALLS)
+        return
+    if memory == 0:
+        state[S_SURFACE] = y[1]
+    record = falls[count]
+    open_fall(record, count + 1.0, state[S_TIME], y, state[S_SURFACE],
+              state[S_DENSITY:S_DENSITY + 7])
+    state[S_COUNT] = count + 1
+    if memory == 0:
+        state[S_STAGE] = SINKAGE
+    elif memory == 2:
+        state[S_STAGE], state[S_ASCENDING] = ELASTIC, 0.0
+    else:
+        loss = 0.5 * p[1] * y[3] ** 2
+        state[S_IMPACT] += loss
+        record[F_IMPACT_LOSS] = loss
+        y[3] = 0.0
+        held = load(y, p)
+        if held < -LOAD_TOLERANCE * (p[0] + p[1]) * p[4]:
+            record[F_DWELL_START] = record[F_DWELL_END] = state[S_TIME]
+            state[S_STAGE] = PULL_OUT
+        elif held > law_force(int(p[23]), y[1], p[5], p[6], p[8], state[S_PRESSURE_COEFFICIENT],
+                              state[S_K_Z], nodes, weights):
+            state[S_STAGE] = SINKAGE
+        else:
+            state[S_STAGE] = DWELL
