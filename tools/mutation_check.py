@@ -40,7 +40,7 @@ COPIED = ("src", "tests", "examples", "pyproject.toml")
 
 REFERENCE, EQUATIONS = "src/softfall/simulate.py", "src/softfall/equations.py"
 ENGINE = "src/softfall/engine/"
-STAGES, EVENTS, CONTACT = ENGINE + "stages.py", ENGINE + "events.py", ENGINE + "contact.py"
+STAGES, EVENTS = ENGINE + "stages.py", ENGINE + "events.py"
 DOP853, CLOSED_FORMS = ENGINE + "dop853.py", ENGINE + "closed_forms.py"
 PLATE, FIT, RESULTS = "src/softfall/pressure_sinkage.py", "src/softfall/fit.py", \
     "src/softfall/results.py"
@@ -97,7 +97,7 @@ MUTATIONS = [
     _m("triangle-factor-sqrt2", "Eq. 19: f = 1.4286 -> sqrt(2) (both engines)",
        [(EQUATIONS, "TRIANGLE_FACTOR = 1.4286", "TRIANGLE_FACTOR = 1.4142135623730951", 1)],
        THROUGH_SIMULATION + WHEEL_TESTS),
-    # --- the equations, written once for both engines: Eqs. 2, 5-6, 8-14, 17-18, 22-24, 31 --
+    # --- the equations, written once for both engines: Eqs. 2, 5-14, 17-18, 22-24, 31 ----
     _m("gravity-scaling-inverted", "gravity scaling g/g0 -> g0/g",
        [(EQUATIONS, "k_phi *= gravity / STANDARD_GRAVITY", "k_phi *= STANDARD_GRAVITY / gravity",
          1)], SOIL_TESTS + THROUGH_SIMULATION),
@@ -176,10 +176,10 @@ MUTATIONS = [
     _m("eq31-phi-exponent", "Eq. 31: u_phi = g0 10^(2(2+n)) -> g0 10^(2+n)",
        [(EQUATIONS, "10.0 ** (2.0 * (2.0 + n))", "10.0 ** (2.0 + n)", 1)],
        SOIL_TESTS + THROUGH_SIMULATION),
-    # --- each engine's own: Eqs. 7, 25-27, the load, the model's rules ------------------------
-    _m("fast-eq7-line-sign", "Eq. 7: F_A - S (z_A - z) -> F_A + S (z_A - z) (fast)",
-       [(CONTACT, "max(0.0, line[1] - line[2] * (line[0] - z_us))",
-         "max(0.0, line[1] + line[2] * (line[0] - z_us))", 1)], THROUGH_SIMULATION),
+    # --- each engine's own: Eqs. 25-27, the load, the model's rules ------------------------
+    _m("eq7-line-sign", "Eq. 7 on the wheel: F_A - S (z_A - z) -> F_A + S (z_A - z)",
+       [(EQUATIONS, "force_a - slope * (depth_a - sinkage)",
+         "force_a + slope * (depth_a - sinkage)", 1)], THROUGH_SIMULATION),
     _m("fast-eq25-suspension-sign", "Eq. 25: g - F_susp/m_s -> g + F_susp/m_s (fast)",
        [(DOP853, "a_s = p[4] - suspension * (1.0 / p[0])", "a_s = p[4] + suspension * "
          "(1.0 / p[0])", 1)], THROUGH_SIMULATION),

@@ -160,6 +160,12 @@ def arc_force(theta_1, radius, width, pressure_coefficient, n, nodes, weights):
     return width * radius * pressure_coefficient * theta_1 * total
 
 
+def line_force(depth_a, force_a, slope, sinkage):
+    """Wong's unloading and reloading line on the wheel (Eq. 7 carried to the wheel,
+    docs/model.md): ``F = max(0, F_A - slope (z_A - z))`` [N] at sinkage z <= z_A."""
+    return np.maximum(0.0, force_a - slope * (depth_a - sinkage))
+
+
 def unloading_slope(force_a, pressure_a, depth_a, k_0, k_ua, tangent):
     """Slope [N/m] of Wong's unloading line on the wheel from ``z_A`` (Eq. 8), and whether it
     was raised: ``F_A (k_0 + k_uA z_A) / p_A``, raised to the larger of the secant ``F_A/z_A``
@@ -192,4 +198,4 @@ def _compile(functions):
 compiled = _compile([power, multipass_factor, density_law_units, density_law_moduli,
                      pressure_coefficient, geometry_factor, sinkage_modulus, contact_moduli,
                      fall_soil, contact_half_angle, triangular_force, triangular_exact_force,
-                     arc_force, unloading_slope, backward_tangent])
+                     arc_force, line_force, unloading_slope, backward_tangent])

@@ -177,7 +177,7 @@ class UnloadingLine:
         return self.depth - self.force / self.slope
 
     def __call__(self, sinkage):
-        return np.maximum(0.0, self.force - self.slope * (self.depth - sinkage))
+        return eq.line_force(self.depth, self.force, self.slope, np.asarray(sinkage, dtype=float))
 
 
 def wong_unloading_line(law, contact: Contact, z_a: float, k_0: float, k_ua: float):

@@ -16,7 +16,7 @@ fall_soil, power, contact_half_angle = compiled.fall_soil, compiled.power, \
 triangular_force, triangular_exact_force = compiled.triangular_force, \
     compiled.triangular_exact_force
 arc_force, backward_tangent = compiled.arc_force, compiled.backward_tangent
-unloading_slope = compiled.unloading_slope
+unloading_slope, line_force = compiled.unloading_slope, compiled.line_force
 
 
 @njit(**COMPILED)
@@ -84,7 +84,7 @@ def stage_force(z_us, p, mode, surface, pressure_coefficient, k_z, line, nodes, 
     if mode == SINKAGE:
         return law_force_inlined(int(p[23]), z_us - surface, p[5], p[6], p[8],
                                  pressure_coefficient, k_z, nodes, weights)
-    return max(0.0, line[1] - line[2] * (line[0] - z_us))
+    return line_force(line[0], line[1], line[2], z_us)
 
 
 @njit(**COMPILED)

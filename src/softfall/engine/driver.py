@@ -1,10 +1,10 @@
 """A case from start to end as a state machine over the stages, and many cases in one call.
 
-A case's whole state is three arrays (softfall.engine.layout): its record `state` (stage,
-time, fall, soil, surface and Wong's line, counters, energy audit), its state vector `y` and a
-workspace. :func:`start_case` sets them at first contact; :func:`advance` carries the case
-through one stage (:mod:`softfall.engine.stages`), which leaves the next stage in the record;
-:func:`simulate_case` advances until the stage is DONE.
+A case's whole state is two arrays (softfall.engine.layout): its record `state` (stage,
+time, fall, soil, surface and Wong's line, counters, energy audit) and its state vector `y`;
+the stages work in a workspace beside them. :func:`start_case` sets them at first contact;
+:func:`advance` carries the case through one stage (:mod:`softfall.engine.stages`), which
+leaves the next stage in the record; :func:`simulate_case` advances until the stage is DONE.
 """
 
 import math
@@ -38,29 +38,23 @@ from .layout import (
     S_TERMINATION,
     SAMPLE_FIELDS,
     SINKAGE,
+    STAGE,
     STATE_SIZE,
     STEP_FRACTION,
     W_ATOL,
     WORK_ROWS,
 )
 from .records import open_fall
-from .stages import dwell_stage, elastic_stage, flight_stage, sinkage_stage
+from .stages import dwell_stage, elastic_stage, flight_stage, sinkage_stage, tolerances
 
 
 @njit(**COMPILED)
 def start_case(p, falls, state, y, work):
     """A case at first contact: the wheel at the surface at its drop's speed, fall 1 open."""
-    m_s, m_us, g, radius, rtol = p[0], p[1], p[4], p[5], p[21]
+    m_s, m_us, g = p[0], p[1], p[4]
     v0 = math.sqrt(2.0 * g * p[7])
-    length = max(radius, p[7], 1e-3)
-    speed = max(v0, math.sqrt(g * length))
-    energy_scale = (m_s + m_us) * speed * speed
-    atol = work[W_ATOL]
-    atol[0], atol[1], atol[2], atol[3] = length, length, speed, speed
-    atol[4], atol[5] = energy_scale, energy_scale
-    for i in range(6):
-        atol[i] *= rtol * 1e-2
     state[:] = 0.0
+    tolerances(p, work[W_ATOL])
     state[S_E0] = 0.5 * (m_s + m_us) * v0 * v0
     state[S_FLAGS] = EXTRAPOLATED if store_soil(state, soil_of_fall(p, 1)) else 0
     state[S_MAX_STEP] = STEP_FRACTION * shortest_period(p, state[S_K_Z])
@@ -72,7 +66,7 @@ def start_case(p, falls, state, y, work):
     state[S_COUNT] = 1
 
 
-@njit(**COMPILED)
+@njit(**STAGE)
 def advance(p, nodes, weights, falls, samples, state, y, work):
     """Carry a case through its current stage, to the next (or DONE)."""
     stage = int(state[S_STAGE])

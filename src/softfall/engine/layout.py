@@ -43,19 +43,20 @@ WIDE_CONTACT, EXTRAPOLATED, LINE_RAISED = 1, 2, 4
 SINKAGE, DWELL, PULL_OUT, ELASTIC, DONE = 1, 2, 3, 4, 5
 
 #: The state of a running case, one float64 record (indices below): where it is (time, stage,
-#: fall), the soil of its fall, the surface and Wong's line, what it has recorded and its
-#: energy audit. With the state vector y (z_s, z_us, v_s, v_us, soil work, damper work) and a
-#: workspace it is all a stage function needs to carry the case on.
+#: fall), the soil of its fall, the surface and Wong's line with its rest margin, what it has
+#: recorded and its energy audit. With the state vector y (z_s, z_us, v_s, v_us, soil work,
+#: damper work) and a workspace it is all a stage function needs to carry the case on.
 (S_TIME, S_STAGE, S_COUNT, S_SURFACE, S_DEEPEST, S_IMPACT, S_TERMINATION, S_ERROR, S_FLAGS,
  S_SAMPLES, S_NEEDED, S_STEPS, S_H_LAST, S_ASCENDING,
  S_DENSITY, S_UNIT_WEIGHT, S_COHESION, S_K_C, S_K_PHI, S_PRESSURE_COEFFICIENT, S_K_Z,
- S_LINE_DEPTH, S_LINE_FORCE, S_LINE_SLOPE, S_AUDIT_DEVIATION, S_AUDIT_LARGEST,
- S_MAX_STEP, S_E0) = range(28)
-STATE_SIZE = 28
-#: Rows of a case's workspace (6 columns each): the DOP853 stages, its dense output's rows,
-#: scratch states, the event values at a closed-form piece's ends, Wong's rest margin.
-W_STAGES, W_RCONT, W_TRIAL, W_NEW, W_PROBE, W_START, W_GA, W_GB, W_REST, W_ATOL = (
-    0, 16, 23, 24, 25, 26, 27, 28, 29, 30)  # 16 stages (with the dense output's), 7 rows
+ S_LINE_DEPTH, S_LINE_FORCE, S_LINE_SLOPE, S_REST) = range(25)
+S_AUDIT_DEVIATION, S_AUDIT_LARGEST, S_MAX_STEP, S_E0 = range(27, 31)
+STATE_SIZE = 31  # S_REST: 3 values (Wong's line's slope, its rest depth, the margin's threshold)
+#: Rows of a case's workspace (6 columns each): the DOP853 stages (with the dense output's), its
+#: dense output's 7 rows, scratch states, the event values at a closed-form piece's ends, and
+#: the absolute tolerances of the state vector.
+W_STAGES, W_RCONT, W_Y, W_NEW, W_TRIAL, W_PROBE, W_START, W_GA, W_GB, W_ATOL = (
+    0, 16, 23, 24, 25, 26, 27, 28, 29, 30)
 WORK_ROWS = 31
 
 #: Compiled once, cached on disk. The small helpers that take arrays (the right-hand side and
@@ -66,6 +67,11 @@ WORK_ROWS = 31
 #: waits on the last, and this shortens the wait (~9% a case).
 COMPILED = dict(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
 INLINED = dict(COMPILED, inline="always")
+#: The stage functions run without numba's reference counting: they allocate nothing (the
+#: case's arrays are made once, by the driver), and every array an inlined helper of theirs
+#: takes otherwise costs an atomic reference count at each call, a third of a run's time (and
+#: contended between threads, whose cases' parameter rows share one array).
+STAGE = dict(COMPILED, _nrt=False)
 
 #: Most integration steps and closed-form pieces a case may take: a guard, far above what a
 #: run within softfall.rules.MAX_PERIODS needs (20 steps a period), against a run that cannot

@@ -63,7 +63,8 @@ def interior_samples(mode, t0, ta, tb, resolution, y_start, p, surface, count, i
 def open_fall(row, number, t, y, surface, soil):
     """Open fall `number` in its record `row` at its touch-down (time t, state y): the speeds,
     the sinkage there (also its deepest so far), the soil work so far and its soil."""
-    row[:] = np.nan
+    for i in range(row.size):
+        row[i] = np.nan
     row[0], row[1], row[2], row[3] = number, t, y[3], y[2]
     row[4] = row[5] = y[1] - surface
     row[6], row[8], row[9] = t, y[4], 0.0

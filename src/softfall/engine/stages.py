@@ -8,7 +8,7 @@ import math
 from numba import njit
 
 from .closed_forms import dwell_state, flight_piece, flight_state, load, load_turns
-from .contact import law_force, soil_of_fall, store_soil, unloading_line
+from .contact import law_force, line_force, soil_of_fall, store_soil, unloading_line
 from .dop853 import dense, dense_rows, inverse_eighth_root, next_step, rhs, step
 from .dop853_tables import EXTENDED, STAGES
 from .events import (
@@ -28,7 +28,6 @@ from .events import (
 )
 from .layout import (
     BEYOND_RADIUS,
-    COMPILED,
     DONE,
     DWELL,
     ELASTIC,
@@ -65,6 +64,7 @@ from .layout import (
     S_MAX_STEP,
     S_NEEDED,
     S_PRESSURE_COEFFICIENT,
+    S_REST,
     S_SAMPLES,
     S_STAGE,
     S_STEPS,
@@ -72,6 +72,7 @@ from .layout import (
     S_TERMINATION,
     S_TIME,
     SINKAGE,
+    STAGE,
     STEP_BUDGET,
     STEP_FRACTION,
     W_ATOL,
@@ -80,10 +81,10 @@ from .layout import (
     W_NEW,
     W_PROBE,
     W_RCONT,
-    W_REST,
     W_STAGES,
     W_START,
     W_TRIAL,
+    W_Y,
     WIDE_CONTACT,
     WIDE_CONTACT_ERROR,
 )
@@ -97,6 +98,20 @@ def finish(state, termination=0, error=0):
     state[S_TERMINATION] = termination
     if error:
         state[S_ERROR] = error
+
+
+@njit(**INLINED)
+def tolerances(p, atol):
+    """DOP853's absolute tolerances of a case's state vector, into `atol`: rtol/100 of its
+    scales (length, speed, energy) from its drop and wheel."""
+    m_s, m_us, g, radius, rtol = p[0], p[1], p[4], p[5], p[21]
+    length = max(radius, p[7], 1e-3)
+    speed = max(math.sqrt(2.0 * g * p[7]), math.sqrt(g * length))
+    energy_scale = (m_s + m_us) * speed * speed
+    atol[0], atol[1], atol[2], atol[3] = length, length, speed, speed
+    atol[4], atol[5] = energy_scale, energy_scale
+    for i in range(6):
+        atol[i] = atol[i] * rtol * 1e-2  # (as (scales * rtol) * 1e-2)
 
 
 @njit(**INLINED)
@@ -123,12 +138,11 @@ def step_event(stage, candidate, ascending, surface, radius, line):
 
 @njit(**INLINED)
 def step_events(stage, ascending, first_step, y, y_new, h, p, surface, pressure_coefficient,
-                k_z, line, nodes, weights, x_eq, rest, work):
+                k_z, line, nodes, weights, x_eq, rest, stages, trial, probe, rcont):
     """The earliest event inside an accepted step y -> y_new of an integrated stage, located on
-    the dense output (whose rows it leaves in the workspace): (theta, candidate; theta > 1 and
-    -1 if none)."""
-    stages, rcont = work[W_STAGES:W_STAGES + EXTENDED], work[W_RCONT:W_RCONT + 7]
-    trial, probe = work[W_TRIAL], work[W_PROBE]
+    the dense output (whose 7 rows it leaves in `rcont`): (theta, candidate; theta > 1 and -1
+    if none). (Views of arrays are made by the caller, once: each made here, at every step,
+    would cost an atomic reference count, and these took a third of a run.)"""
     dense_ready = False
     best, fired = 2.0, -1
     for candidate in range(3):
@@ -174,8 +188,8 @@ def step_events(stage, ascending, first_step, y, y_new, h, p, surface, pressure_
     return best, fired
 
 
-@njit(**COMPILED)
-def integrate(p, nodes, weights, samples, state, y, work):
+@njit(**STAGE)
+def integrate(p, nodes, weights, samples, state, state_vector, work):
     """Carry a sinkage or elastic stage by DOP853 with error control, from the state's time to
     the stage's first event or t_end: returns the event's candidate (:func:`step_event`), or -1
     at t_end or when the step budget ran out (then the state's error says so)."""
@@ -183,17 +197,21 @@ def integrate(p, nodes, weights, samples, state, y, work):
     t, surface, count, impact = state[S_TIME], state[S_SURFACE], state[S_COUNT], state[S_IMPACT]
     pressure_coefficient, k_z, e0 = state[S_PRESSURE_COEFFICIENT], state[S_K_Z], state[S_E0]
     n_samples, needed, steps = int(state[S_SAMPLES]), int(state[S_NEEDED]), int(state[S_STEPS])
-    line = state[S_LINE_DEPTH:S_LINE_DEPTH + 3]
-    audit = state[S_AUDIT_DEVIATION:S_AUDIT_DEVIATION + 2]
-    stages, y_new, rest, atol = work[W_STAGES:W_STAGES + EXTENDED], work[W_NEW], work[W_REST], \
+    stages, rcont = work[W_STAGES:W_STAGES + EXTENDED], work[W_RCONT:W_RCONT + 7]
+    y, y_new, trial, probe, atol = work[W_Y], work[W_NEW], work[W_TRIAL], work[W_PROBE], \
         work[W_ATOL]
+    audit = state[S_AUDIT_DEVIATION:S_AUDIT_DEVIATION + 2]
+    line, rest = state[S_LINE_DEPTH:S_LINE_DEPTH + 3], state[S_REST:S_REST + 3]
+    for i in range(6):  # (a copy: the state vector's stores then wait on nothing else's)
+        y[i] = state_vector[i]
     m_us, k_s, t_end, rtol = p[1], p[2], p[20], p[21]
     x_eq = p[0] * p[4] / k_s
     stage_step = state[S_MAX_STEP]
     if stage == ELASTIC:  # Wong's line is a spring, often stiffer than the virgin curve
         stage_step = min(stage_step, STEP_FRACTION * 2.0 * math.pi / math.sqrt((line[2] + k_s)
                                                                               / m_us))
-    h = min(state[S_H_LAST], stage_step)
+    h_last = state[S_H_LAST]
+    h = min(h_last, stage_step)
     if stage == SINKAGE and y[1] <= surface and y[3] > 0.0:
         # touch-down: F ~ k_z s^q (q = n + 1/2) is not smooth at s = 0; a first step whose soil
         # impulse, k_z v^q h^(q+1) / (q+1), is rtol of the wheel's momentum
@@ -221,9 +239,9 @@ def integrate(p, nodes, weights, samples, state, y, work):
             continue
         best, fired = step_events(stage, ascending, first_step, y, y_new, h, p, surface,
                                   pressure_coefficient, k_z, line, nodes, weights, x_eq, rest,
-                                  work)
+                                  stages, trial, probe, rcont)
         if fired >= 0:  # the event's state, and f there; else FSAL: the last stage is f(y_new)
-            dense(best, y, work[W_RCONT:W_RCONT + 7], y_new)
+            dense(best, y, rcont, y_new)
             force = rhs(y_new, p, stage, surface, pressure_coefficient, k_z, line, nodes,
                         weights, stages, STAGES)
             t += best * h
@@ -239,15 +257,18 @@ def integrate(p, nodes, weights, samples, state, y, work):
         if fired >= 0:
             break
         first_step = False
-        state[S_H_LAST] = h
+        h_last = h
         h = next_step(h, err, rejected, stage_step)
         rejected = False
+    for i in range(6):
+        state_vector[i] = y[i]
     state[S_TIME], state[S_SAMPLES], state[S_NEEDED], state[S_STEPS] = t, n_samples, needed, \
         steps
+    state[S_H_LAST] = h_last
     return fired
 
 
-@njit(**COMPILED)
+@njit(**STAGE)
 def sinkage_stage(p, nodes, weights, falls, samples, state, y, work):
     """The wheel sinks on the virgin curve to its deepest point; then Wong's line (memory
     "wong"), pull-out (the load pulls the wheel up) or dwell."""
@@ -286,12 +307,12 @@ def sinkage_stage(p, nodes, weights, falls, samples, state, y, work):
         state[S_STAGE] = DWELL
 
 
-@njit(**COMPILED)
+@njit(**STAGE)
 def elastic_stage(p, nodes, weights, falls, samples, state, y, work):
     """On Wong's line (F_A at z_A, falling to zero at the release depth) between turns of the
     wheel, z_us monotone in each: to rest on it, back onto the virgin curve past z_A, or off it
     at the release depth (pull-out)."""
-    line, rest = state[S_LINE_DEPTH:S_LINE_DEPTH + 3], work[W_REST]
+    line, rest = state[S_LINE_DEPTH:S_LINE_DEPTH + 3], state[S_REST:S_REST + 3]
     z_a, release = line[0], line[0] - line[1] / line[2]
     z_eq = release + (p[0] + p[1]) * p[4] / line[2]
     rest[0], rest[1] = line[2], z_eq
@@ -309,13 +330,13 @@ def elastic_stage(p, nodes, weights, falls, samples, state, y, work):
         record = falls[int(state[S_COUNT]) - 1]
         if not ascending and y[1] > record[F_SINKAGE_MAX]:
             record[F_SINKAGE_MAX], record[F_SINKAGE_MAX_TIME] = y[1], state[S_TIME]
-            record[F_FORCE_MAX] = max(0.0, line[1] - line[2] * (line[0] - y[1]))
+            record[F_FORCE_MAX] = line_force(line[0], line[1], line[2], y[1])
         state[S_ASCENDING] = 0.0 if ascending else 1.0
     else:
         state[S_STAGE] = PULL_OUT if ascending else SINKAGE
 
 
-@njit(**COMPILED)
+@njit(**STAGE)
 def dwell_stage(p, nodes, weights, falls, samples, state, y, work):
     """The wheel held by the soil while the sprung mass oscillates on it (closed form), in
     pieces from turn to turn of the load (so that the load is monotone in each): until it
@@ -326,7 +347,8 @@ def dwell_stage(p, nodes, weights, falls, samples, state, y, work):
     needed, steps = int(state[S_NEEDED]), int(state[S_STEPS])
     audit = state[S_AUDIT_DEVIATION:S_AUDIT_DEVIATION + 2]
     trial, probe, y_start = work[W_TRIAL], work[W_PROBE], work[W_START]
-    ga, gb, rest, rcont = work[W_GA], work[W_GB], work[W_REST], work[W_RCONT:W_RCONT + 7]
+    ga, gb, rcont = work[W_GA], work[W_GB], work[W_RCONT:W_RCONT + 7]
+    rest = state[S_REST:S_REST + 3]
     record, t_end = falls[int(count) - 1], p[20]
     x_eq, pull = p[0] * p[4] / p[2], -LOAD_TOLERANCE * (p[0] + p[1]) * p[4]
     dwell_step = STEP_FRACTION * 2.0 * math.pi / math.sqrt(p[2] / p[0])
@@ -343,7 +365,8 @@ def dwell_stage(p, nodes, weights, falls, samples, state, y, work):
     needed += 1
     fired = -1
     t0, ta = t, 0.0
-    y_start[:] = y
+    for i in range(6):
+        y_start[i] = y[i]
     ga[0] = event_value(LOAD, y, p, pull, x_eq, rest)
     ga[1] = event_value(LOAD, y, p, force_max, x_eq, rest)
     ga[2] = event_value(DWELL_REST, y, p, force_max, x_eq, rest)
@@ -398,7 +421,7 @@ def dwell_stage(p, nodes, weights, falls, samples, state, y, work):
         state[S_STAGE] = SINKAGE if fired == 1 else PULL_OUT
 
 
-@njit(**COMPILED)
+@njit(**STAGE)
 def flight_leg(p, samples, state, y, work, touch_depth, rising):
     """One leg of a flight (closed form) in certified pieces (:func:`flight_piece`): rising, to
     the wheel's highest point (returns 0); falling, to the touch at `touch_depth` (0) or a
@@ -407,12 +430,13 @@ def flight_leg(p, samples, state, y, work, touch_depth, rising):
     e0, n_samples = state[S_E0], int(state[S_SAMPLES])
     needed, steps = int(state[S_NEEDED]), int(state[S_STEPS])
     audit = state[S_AUDIT_DEVIATION:S_AUDIT_DEVIATION + 2]
-    trial, probe, y_start, rest = work[W_TRIAL], work[W_PROBE], work[W_START], work[W_REST]
-    rcont = work[W_RCONT:W_RCONT + 7]
+    trial, probe, y_start = work[W_TRIAL], work[W_PROBE], work[W_START]
+    rest, rcont = state[S_REST:S_REST + 3], work[W_RCONT:W_RCONT + 7]
     t_end, x_eq = p[20], p[0] * p[4] / p[2]
     flight_step = STEP_FRACTION * 2.0 * math.pi / math.sqrt(p[2] * (1.0 / p[0] + 1.0 / p[1]))
     t0, ta, fired = t, 0.0, -1
-    y_start[:] = y
+    for i in range(6):
+        y_start[i] = y[i]
     while fired < 0 and t0 + ta < t_end:
         steps += 1
         if steps > MAX_STEPS:
@@ -468,7 +492,7 @@ def flight_leg(p, samples, state, y, work, touch_depth, rising):
     return fired
 
 
-@njit(**COMPILED)
+@njit(**STAGE)
 def flight_stage(p, nodes, weights, falls, samples, state, y, work):
     """Lift-off: the fall's contact ends and the soil of the next fall is set; then the flight,
     leg by leg (up to a highest point, down to the touch or a lowest point above the soil, and
@@ -508,7 +532,7 @@ def flight_stage(p, nodes, weights, falls, samples, state, y, work):
     touch_down(p, nodes, weights, falls, state, y)
 
 
-@njit(**COMPILED)
+@njit(**STAGE)
 def touch_down(p, nodes, weights, falls, state, y):
     """The wheel touches the soil: a new fall opens, on the surface the memory gives; with
     plastic memory the wheel's momentum is lost into the soil (an impact) and it is held,
