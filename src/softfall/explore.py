@@ -96,6 +96,21 @@ def _series_sources():
             for case in CASES}
 
 
+def _draw(plot, method: str, label: str, source, **glyph):
+    """Draw a glyph of `source` with its legend entry on a data-free twin of the same look.
+
+    A Bokeh legend redraws its entries (new canvases and page elements) whenever any model its
+    renderers reach changes, and painting a glyph changes its view; with the entries on twins
+    that hold no data and reach no other model, a new result repaints the plots only. The
+    server passes the twin's visibility on to the glyph, so clicking an entry still hides it.
+    """
+    renderer = getattr(plot, method)(source=source, **glyph)
+    empty = ColumnDataSource({glyph[key]: [] for key in ("x", "y", "top") if key in glyph})
+    twin = getattr(plot, method)(**glyph, source=empty, legend_label=label)
+    twin.on_change("visible", lambda _, __, visible: setattr(renderer, "visible", visible))
+    return renderer
+
+
 def _plots(sources, energy):
     """Figs. 10, 12, 14 and 8 of the paper and the energy audit, drawn from `sources`."""
     def new(title, x, y):
@@ -108,22 +123,22 @@ def _plots(sources, energy):
     k_z = new("Fig. 8: k_z at each fall", "fall", "k_z [kN/m^(n+1/2)]")
     for case, style in CASES.items():
         series = sources[case]["series"]
-        displacement.line("t", "z_s", source=series, color="#1f77b4", legend_label=f"body, {case}",
-                          **style)
-        displacement.line("t", "z_us", source=series, color="#ff7f0e",
-                          legend_label=f"wheel, {case}", **style)
-        force_time.line("t", "force", source=series, color="#d62728", legend_label=case, **style)
-        force_sinkage.line("sinkage", "force", source=series, color="#d62728", legend_label=case,
-                           **style)
-        k_z.vbar(x="fall", top="k_z", width=0.38, source=sources[case]["falls"],
-                 color="#2ca02c" if case == "current" else "gray", legend_label=case)
+        _draw(displacement, "line", f"body, {case}", series, x="t", y="z_s", color="#1f77b4",
+              **style)
+        _draw(displacement, "line", f"wheel, {case}", series, x="t", y="z_us", color="#ff7f0e",
+              **style)
+        _draw(force_time, "line", case, series, x="t", y="force", color="#d62728", **style)
+        _draw(force_sinkage, "line", case, series, x="sinkage", y="force", color="#d62728",
+              **style)
+        _draw(k_z, "vbar", case, sources[case]["falls"], x="fall", top="k_z", width=0.38,
+              color="#2ca02c" if case == "current" else "gray")
     audit = new("energy audit (current case)", "time [s]", "energy [J]")
     audit.width = 600
     for term, color in zip(("kinetic", "spring", "gravity", "soil_work", "damper_work",
                             "impact_loss", "total"),
                            ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b",
                             "black"), strict=True):
-        audit.line("t", term, source=energy, color=color, legend_label=term)
+        _draw(audit, "line", term, energy, x="t", y=term, color=color)
     for plot in (displacement, force_time, force_sinkage, k_z, audit):
         plot.legend.location = "top_right"
         plot.legend.click_policy = "hide"
@@ -205,6 +220,8 @@ class Explorer:
         self.choices["soil", "moduli"].param.watch(self._moduli_chosen, "value")
         self._moduli_chosen()
         self.body_menu.param.watch(lambda event: self.choose_body(event.new), "value")
+        for widget in [*self._inputs(), self.soil_menu, self.body_menu]:
+            widget._debounce = 0  # Panel waits 50 ms after a browser's change before handling it
         for widget in self._inputs():
             widget.param.watch(lambda event: self.update(), "value")
         self.update()
