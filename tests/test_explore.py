@@ -276,6 +276,22 @@ def test_pinned_case_is_overlaid_and_compared(page, paper_case):
     assert_plots_show(page, constant, "current")
 
 
+VISIBLE = """column => [...Bokeh.documents[0]._all_models.values()].filter(model =>
+    model.type === 'GlyphRenderer' && model.data_source.name === 'current-series' &&
+    model.glyph.y?.field === column).map(model => model.visible)"""
+
+
+@browser_test
+def test_clicking_a_legend_entry_hides_its_line_and_shows_it_again(page):
+    assert page.evaluate(VISIBLE, "z_us") == [True]
+    entry = page.get_by_text("wheel, current", exact=True)
+    entry.click()
+    page.wait_for_function(f"() => ({VISIBLE})('z_us')[0] === false")
+    assert page.evaluate(VISIBLE, "z_s") == [True]  # the other lines stay
+    entry.click()
+    page.wait_for_function(f"() => ({VISIBLE})('z_us')[0] === true")
+
+
 def download(page, name: str, folder: Path) -> Path:
     with page.expect_download() as event:
         page.get_by_role("button", name=name).click()

@@ -112,3 +112,21 @@ def test_load_result_of_a_missing_path_is_one_clear_error(tmp_path):
         load_result(tmp_path / "nowhere")
     with pytest.raises(SoftfallInputError, match="no such file"):
         load_result(tmp_path)  # a folder without result.nc
+
+
+@pytest.mark.parametrize("engine", ["fast", "reference"])
+def test_simulate_raises_the_warnings_and_tables_are_built_when_first_read(paper, engine):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        run = simulate(paper, engine=engine)
+        raised = [str(w.message) for w in caught]
+        assert raised and raised == run.warnings  # the paper's density leaves the law's range
+        assert all(w.filename == __file__ for w in caught)  # pointing at simulate's caller
+        assert not {"falls", "timeseries", "energy"} & set(vars(run))  # none built yet
+        falls, series, energy = run.falls, run.timeseries, run.energy
+        assert len(caught) == len(raised)  # reading them raises nothing more
+    assert run.falls is falls and run.timeseries is series and run.energy is energy  # kept
+    assert falls["fall"].tolist() == list(range(1, len(falls) + 1))
+    assert series["fall"].dtype == np.int64 and energy["time [s]"].equals(series["time [s]"])
+    assert set(series["stage"]) <= {"sinkage", "dwell", "pull-out", "elastic"}
+    assert run.energy_residual == float(energy["residual [-]"].abs().max())

@@ -1207,9 +1207,6 @@ def raise_for(error: int, scenario, falls) -> None:
 
 def simulate_fast(scenario, samples: int = 4096):
     """The fast engine behind :func:`softfall.simulate` (``engine="fast"``)."""
-    import pandas as pd
-
-    from .results import STAGES as STAGES_BY_CODE
     from .results import build_result
 
     row = parameters_of(scenario)
@@ -1228,14 +1225,6 @@ def simulate_fast(scenario, samples: int = 4096):
     first[0, 3:5] = scenario.touch_speed
     first[0, 7:9] = SINKAGE, 1
     data = np.vstack([first, buffer[:recorded]])
-    series = pd.DataFrame({
-        "time [s]": data[:, 0], "z_s [m]": data[:, 1], "z_us [m]": data[:, 2],
-        "v_s [m/s]": data[:, 3], "v_us [m/s]": data[:, 4], "soil_force [N]": data[:, 5],
-        "sinkage [m]": data[:, 6],
-        "stage": pd.Series(data[:, 7].astype(int)).map(STAGES_BY_CODE),
-        "fall": data[:, 8].astype(int), "soil_work [J]": data[:, 9],
-        "damper_work [J]": data[:, 10], "impact": data[:, 11],
-    })
-    table = pd.DataFrame(falls[:count], columns=list(FALL_FIELDS))
-    return build_result(scenario, series, table, TERMINATIONS[termination],
-                        _line_raised(flags, scenario), "fast")
+    return build_result(scenario, dict(zip(SAMPLE_FIELDS, data.T, strict=True)),
+                        dict(zip(FALL_FIELDS, falls[:count].T, strict=True)),
+                        TERMINATIONS[termination], _line_raised(flags, scenario), "fast")

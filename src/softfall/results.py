@@ -12,7 +12,8 @@ from __future__ import annotations
 import html
 import json
 import os
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict
+from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -115,9 +116,12 @@ SUMMARY_COLUMNS = ("fall", "touch_time [s]", "wheel_speed_touch [m/s]", "sinkage
                    "force_max [N]", "work_soil [J]", "dwell_time [s]", "flight_apex [m]")
 
 
-@dataclass
 class SimulationResult:
     """What one simulation found.
+
+    The three tables of a result that :func:`softfall.simulate` returns are built from the
+    engine's arrays when first read (then kept), so that a loop over ``simulate`` pays only for
+    the tables it reads; its warnings are known, and raised, at once.
 
     Attributes
     ----------
@@ -132,14 +136,41 @@ class SimulationResult:
     engine : ``"fast"`` or ``"reference"``, the engine that ran it
     """
 
-    scenario: Scenario
-    falls: pd.DataFrame
-    timeseries: pd.DataFrame
-    energy: pd.DataFrame
-    termination: str
-    energy_residual: float
-    warnings: list = field(default_factory=list)
-    engine: str = "fast"
+    _records: EngineRecords
+
+    def __init__(self, scenario: Scenario, falls: pd.DataFrame, timeseries: pd.DataFrame,
+                 energy: pd.DataFrame, termination: str, energy_residual: float,
+                 warnings: list | None = None, engine: str = "fast"):
+        self.scenario, self.termination, self.engine = scenario, termination, engine
+        self.warnings = list(warnings or [])
+        # given tables take the place of those cached_property would build from records
+        self.__dict__.update(falls=falls, timeseries=timeseries, energy=energy,
+                             energy_residual=energy_residual)
+
+    @classmethod
+    def _of_records(cls, records: EngineRecords, termination: str, warnings: list,
+                    engine: str) -> SimulationResult:
+        """A result whose tables are built from `records` when first read."""
+        result = cls.__new__(cls)
+        result.scenario, result.termination, result.engine = records.scenario, termination, engine
+        result.warnings, result._records = warnings, records
+        return result
+
+    @cached_property
+    def falls(self) -> pd.DataFrame:
+        return self._records.falls_table()
+
+    @cached_property
+    def timeseries(self) -> pd.DataFrame:
+        return self._records.timeseries_table()
+
+    @cached_property
+    def energy(self) -> pd.DataFrame:
+        return self._records.energy_table()
+
+    @cached_property
+    def energy_residual(self) -> float:
+        return self._records.energy_residual
 
     @property
     def plot(self) -> ResultPlots:
@@ -240,31 +271,78 @@ class SimulationResult:
         return list(targets.values())
 
 
-def energy_audit(scenario, series: pd.DataFrame, impact_loss) -> tuple[pd.DataFrame, float]:
-    """Energy terms at every sample and the audit's relative residual (docs/model.md).
+#: The time-series columns of :attr:`SimulationResult.timeseries`, by engine sample name.
+SERIES_COLUMNS = {"time": "time [s]", "z_s": "z_s [m]", "z_us": "z_us [m]", "v_s": "v_s [m/s]",
+                  "v_us": "v_us [m/s]", "soil_force": "soil_force [N]", "sinkage": "sinkage [m]",
+                  "stage": "stage", "fall": "fall"}
+#: Stage names indexed by stage code (see :data:`STAGES`).
+STAGE_NAMES = np.array([None, *(STAGES[code] for code in sorted(STAGES))], dtype=object)
 
-    kinetic + spring + gravity + soil work + damper work + impact loss = energy at first
-    contact; gravity potential is ``-g (m_s z_s + m_us z_us)`` (z down). The residual is the
-    largest deviation over the run divided by the largest term, so it stays meaningful for a
-    drop from zero height.
+
+class EngineRecords:
+    """What an engine recorded, as arrays, and the result's tables built from them.
+
+    `samples` maps the engine's sample names (the keys of :data:`SERIES_COLUMNS`, the stage as
+    its code, plus ``soil_work``, ``damper_work`` and ``impact``: cumulative soil work, damper
+    work and impact loss [J]) to arrays; `falls` maps the keys of :data:`FALL_COLUMNS` that
+    engines record (``work_soil_start`` instead of the works and their ratio, no dwell time)
+    to one value per fall. Nothing is copied or built until a table is asked for, except the
+    energy residual, which is computed once on first use.
     """
-    rover, g = scenario.rover, scenario.gravity
-    z_s, z_us = series["z_s [m]"].to_numpy(), series["z_us [m]"].to_numpy()
-    v_s, v_us = series["v_s [m/s]"].to_numpy(), series["v_us [m/s]"].to_numpy()
-    terms = {
-        "kinetic [J]": 0.5 * rover.sprung_mass * v_s**2 + 0.5 * rover.unsprung_mass * v_us**2,
-        "spring [J]": 0.5 * rover.suspension_stiffness * (z_s - z_us) ** 2,
-        "gravity [J]": -g * (rover.sprung_mass * z_s + rover.unsprung_mass * z_us),
-        "soil_work [J]": series.pop("soil_work [J]").to_numpy(),
-        "damper_work [J]": series.pop("damper_work [J]").to_numpy(),
-        "impact_loss [J]": np.asarray(impact_loss, dtype=float),
-    }
-    total = sum(terms.values())
-    initial = 0.5 * (rover.sprung_mass + rover.unsprung_mass) * scenario.touch_speed**2
-    scale = max(max(np.max(np.abs(v)) for v in terms.values()), np.finfo(float).tiny)
-    frame = pd.DataFrame({"time [s]": series["time [s]"], **terms, "total [J]": total})
-    frame["residual [-]"] = (total - initial) / scale
-    return frame, float(np.max(np.abs(frame["residual [-]"])))
+
+    def __init__(self, scenario, samples: dict, falls: dict):
+        self.scenario, self.samples, self.falls = scenario, samples, falls
+
+    def falls_table(self) -> pd.DataFrame:
+        falls, soil_work = self.falls, self.samples["soil_work"]
+        start = np.asarray(falls["work_soil_start"], dtype=float)
+        work_soil = np.append(start[1:], soil_work[-1]) - start
+        work_triangle = 0.5 * falls["force_max"] * (falls["sinkage_max"] - falls["sinkage_touch"])
+        columns = {**falls, "fall": np.asarray(falls["fall"]).astype(int),
+                   "work_soil": work_soil, "work_triangle": work_triangle,
+                   "work_ratio": work_soil / work_triangle,
+                   "dwell_time": falls["dwell_end"] - falls["dwell_start"]}
+        return pd.DataFrame({label: columns[name] for name, label in FALL_COLUMNS.items()})
+
+    def timeseries_table(self) -> pd.DataFrame:
+        samples = self.samples
+        columns = {**samples, "stage": STAGE_NAMES[samples["stage"].astype(int)],
+                   "fall": samples["fall"].astype(int)}
+        return pd.DataFrame({label: columns[name] for name, label in SERIES_COLUMNS.items()})
+
+    @cached_property
+    def energy_terms(self) -> dict[str, np.ndarray]:
+        """Energy terms at every sample, their sum and the audit's residual (docs/model.md).
+
+        kinetic + spring + gravity + soil work + damper work + impact loss = energy at first
+        contact; gravity potential is ``-g (m_s z_s + m_us z_us)`` (z down). The residual is the
+        deviation divided by the largest term over the run, so it stays meaningful for a drop
+        from zero height.
+        """
+        scenario, samples = self.scenario, self.samples
+        rover, g = scenario.rover, scenario.gravity
+        z_s, z_us, v_s, v_us = (samples[name] for name in ("z_s", "z_us", "v_s", "v_us"))
+        terms = {
+            "kinetic [J]": 0.5 * rover.sprung_mass * v_s**2
+            + 0.5 * rover.unsprung_mass * v_us**2,
+            "spring [J]": 0.5 * rover.suspension_stiffness * (z_s - z_us) ** 2,
+            "gravity [J]": -g * (rover.sprung_mass * z_s + rover.unsprung_mass * z_us),
+            "soil_work [J]": samples["soil_work"], "damper_work [J]": samples["damper_work"],
+            "impact_loss [J]": np.asarray(samples["impact"], dtype=float),
+        }
+        total = sum(terms.values())
+        initial = 0.5 * (rover.sprung_mass + rover.unsprung_mass) * scenario.touch_speed**2
+        scale = max(max(np.max(np.abs(v)) for v in terms.values()), np.finfo(float).tiny)
+        return {"time [s]": samples["time"], **terms, "total [J]": total,
+                "residual [-]": (total - initial) / scale}
+
+    def energy_table(self) -> pd.DataFrame:
+        return pd.DataFrame(self.energy_terms)
+
+    @property
+    def energy_residual(self) -> float:
+        """Largest ``|residual|`` over the run."""
+        return float(np.max(np.abs(self.energy_terms["residual [-]"])))
 
 
 def unloading_line_message(soil_name: str) -> str:
@@ -274,57 +352,69 @@ def unloading_line_message(soil_name: str) -> str:
             "the least that does (no energy is created)")
 
 
-def fall_warnings(scenario, falls: pd.DataFrame) -> list[tuple[str, type[Warning]]]:
-    """``(message, category)`` of each fall's warnings, from the per-fall table, so that both
-    engines word them alike: a density outside the density law's range (Eqs. 13-14), and a
-    contact half-angle past 45 degrees under a triangular law, each with its fall and value."""
+def fall_warnings(scenario, falls) -> list[tuple[str, type[Warning]]]:
+    """``(message, category)`` of each fall's warnings, from the per-fall values (`falls` maps
+    ``fall``, ``density`` and ``sinkage_max`` to one value per fall), so that both engines word
+    them alike: a density outside the density law's range (Eqs. 13-14), and a contact
+    half-angle past 45 degrees under a triangular law, each with its fall and value."""
     from .errors import ContactAngleWarning, ExtrapolationWarning
     from .soil_change import DENSITY_LAW_RANGE
     from .wheel_force import TRIANGULAR_LAWS, TRIANGULAR_VALID_ANGLE, contact_half_angle
 
     options, radius = scenario.options, scenario.wheel.radius
     low, high = DENSITY_LAW_RANGE
+    density = np.asarray(falls["density"], dtype=float)
+    angles = contact_half_angle(np.minimum(np.asarray(falls["sinkage_max"], dtype=float),
+                                           radius), radius)
+    outside = (options.soil_change == "density-law") & ~((low <= density) & (density <= high))
+    wide = (options.force_law in TRIANGULAR_LAWS) & (angles > TRIANGULAR_VALID_ANGLE)
     found: list[tuple[str, type[Warning]]] = []
-    for fall, density, sinkage in falls[["fall", "density", "sinkage_max"]].itertuples(
-            index=False):
-        if options.soil_change == "density-law" and not low <= density <= high:
-            found.append((f"fall {fall}: density {density:.1f} kg/m^3 is outside "
+    for index in np.flatnonzero(outside | wide):
+        fall = int(falls["fall"][index])
+        if outside[index]:
+            found.append((f"fall {fall}: density {density[index]:.1f} kg/m^3 is outside "
                           f"{low:g}-{high:g} kg/m^3, the range taken for the density law "
                           "(Eqs. 13-14): its moduli are an extrapolation", ExtrapolationWarning))
-        angle = float(contact_half_angle(min(sinkage, radius), radius))
-        if options.force_law in TRIANGULAR_LAWS and angle > TRIANGULAR_VALID_ANGLE:
-            found.append((f"fall {fall}: contact half-angle {np.degrees(angle):.1f} deg passes "
-                          f"45 deg, where the {options.force_law!r} law stops holding; "
+        if wide[index]:
+            found.append((f"fall {fall}: contact half-angle {np.degrees(angles[index]):.1f} deg "
+                          f"passes 45 deg, where the {options.force_law!r} law stops holding; "
                           "'bekker-arc' holds to the wheel's radius", ContactAngleWarning))
     return found
 
 
-def build_result(scenario, series: pd.DataFrame, falls, termination, warned, engine):
-    """Assemble a :class:`SimulationResult` from an engine's samples and fall records.
+def build_result(scenario, samples, falls, termination, warned, engine):
+    """A :class:`SimulationResult` of an engine's samples and fall records; its warnings raised.
 
-    `series` has the time-series columns plus ``soil_work [J]``, ``damper_work [J]`` and
-    ``impact`` (cumulative impact loss [J]); `falls` is a list of dicts or a DataFrame with the
-    keys of :data:`FALL_COLUMNS` that engines record (``work_soil_start`` instead of the works).
-    `warned` holds the ``(message, category)`` of warnings the per-fall table cannot tell
-    (:func:`unloading_line_message`); those of :func:`fall_warnings` are added, and all are
-    emitted (as Python warnings, pointing at the caller of :func:`softfall.simulate`) and kept.
+    `samples` is a dict of arrays as :class:`EngineRecords` takes them, or (the reference
+    engine) a DataFrame of the time-series columns plus ``soil_work [J]``, ``damper_work [J]``
+    and ``impact``; `falls` is a dict of arrays, or a list of dicts, with the keys
+    :class:`EngineRecords` takes. `warned` holds the ``(message, category)`` of warnings the
+    per-fall values cannot tell (:func:`unloading_line_message`); those of
+    :func:`fall_warnings` are added, and all are emitted (as Python warnings, pointing at the
+    caller of :func:`softfall.simulate`) and kept. The tables are built when first read.
     """
     import warnings
-    energy, residual = energy_audit(scenario, series, series.pop("impact"))
-    table = pd.DataFrame(falls)
-    end_work = list(table["work_soil_start"].iloc[1:]) + [float(energy["soil_work [J]"].iloc[-1])]
-    table["work_soil"] = np.asarray(end_work) - table["work_soil_start"]
-    table["work_triangle"] = 0.5 * table["force_max"] * (table["sinkage_max"]
-                                                          - table["sinkage_touch"])
-    table["work_ratio"] = table["work_soil"] / table["work_triangle"]
-    table["dwell_time"] = table["dwell_end"] - table["dwell_start"]
-    table["fall"] = table["fall"].astype(int)
-    found = fall_warnings(scenario, table) + list(warned)
+
+    if isinstance(samples, pd.DataFrame):
+        samples = _samples_of_frame(samples)
+    if not isinstance(falls, dict):
+        falls = {key: frame.to_numpy() for key, frame in pd.DataFrame(falls).items()}
+    found = fall_warnings(scenario, falls) + list(warned)
     for message, category in found:
         warnings.warn(message, category, stacklevel=4)
-    table = table[list(FALL_COLUMNS)].rename(columns=FALL_COLUMNS)
-    return SimulationResult(scenario, table, series, energy, termination, residual,
-                            [message for message, _ in found], engine)
+    return SimulationResult._of_records(EngineRecords(scenario, samples, falls), termination,
+                                        [message for message, _ in found], engine)
+
+
+def _samples_of_frame(series: pd.DataFrame) -> dict:
+    """The sample arrays of a time-series DataFrame (stage by name) as engines record them."""
+    codes = {name: code for code, name in STAGES.items()}
+    samples = {name: series[label].to_numpy() for name, label in SERIES_COLUMNS.items()}
+    samples["stage"] = series["stage"].map(codes).to_numpy()
+    samples.update(soil_work=series["soil_work [J]"].to_numpy(),
+                   damper_work=series["damper_work [J]"].to_numpy(),
+                   impact=series["impact"].to_numpy())
+    return samples
 
 
 def _variable_name(table: str, column: str) -> str:
