@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import panel as pn
-from bokeh.models import ColumnDataSource
+from bokeh.models import ColumnDataSource, Range1d
 from bokeh.plotting import figure
 
 from .cli import SHOWN_COLUMNS
@@ -113,9 +113,10 @@ def _draw(plot, method: str, label: str, source, **glyph):
 
 def _plots(sources, energy):
     """Figs. 10, 12, 14 and 8 of the paper and the energy audit, drawn from `sources`."""
-    def new(title, x, y):
+    def new(title, x, y):  # axes fitted to the data by the server (Explorer.fit_axes)
         return figure(title=title, x_axis_label=x, y_axis_label=y, width=470, height=280,
-                      tools="pan,wheel_zoom,box_zoom,reset,save")
+                      tools="pan,wheel_zoom,box_zoom,reset,save", x_range=Range1d(0, 1),
+                      y_range=Range1d(0, 1))
 
     displacement = new("Fig. 10: displacements (down positive)", "time [s]", "z [mm]")
     force_time = new("Fig. 12: soil force", "time [s]", "soil force [N]")
@@ -145,6 +146,17 @@ def _plots(sources, energy):
         plot.legend.label_text_font_size = "8pt"
     audit.add_layout(audit.legend[0], "right")
     return displacement, force_time, force_sinkage, k_z, audit
+
+
+def _fit(axis: Range1d, values: list) -> None:
+    """Span `values` (arrays; NaN left out) with 5 % to spare each side, as Bokeh's automatic
+    ranges do by default; reset returns there too."""
+    finite = np.concatenate([np.asarray(v, dtype=float).ravel() for v in values])
+    finite = finite[np.isfinite(finite)]
+    low, high = (finite.min(), finite.max()) if finite.size else (0.0, 1.0)
+    margin = 0.05 * (high - low) if high > low else max(abs(low), 1.0) * 0.05
+    axis.update(start=low - margin, end=high + margin, reset_start=low - margin,
+                reset_end=high + margin)
 
 
 def _series_data(result) -> dict:
@@ -330,6 +342,7 @@ class Explorer:
             else:
                 series.data = _series_data(self.pinned)
                 falls.data = _falls_data(self.pinned, +0.2)
+            self.fit_axes()
             self.summary.object = self._summary()
 
     def draw(self) -> None:
@@ -343,6 +356,7 @@ class Explorer:
             self.energy.data = {"t": energy["time [s]"].to_numpy(),
                                 **{column.split(" [")[0]: energy[column].to_numpy()
                                    for column in energy.columns[1:-1]}}
+            self.fit_axes()
             self.table.object = fall_table(result.falls)
             self.warning_list.object = "**Warnings**\n\n" + "\n".join(
                 f"- {message}" for message in result.warnings)
@@ -355,6 +369,33 @@ class Explorer:
                     widget, unit = self.numbers["soil", field]
                     widget.value = getattr(soil, field) / _factor("soil", field, unit)
                 self._filling = False
+
+    def fit_axes(self) -> None:
+        """Fit every plot's axes to its data, both cases. Done here rather than by Bokeh's
+        automatic ranges, which the page would find only while painting and then paint every
+        plot again for."""
+        series = [self.sources[case]["series"].data for case in CASES]
+        falls = [self.sources[case]["falls"].data for case in CASES]
+
+        def columns(tables, *names):
+            return [table[name] for table in tables for name in names]
+
+        in_soil = [np.asarray(table["force"], dtype=float)[np.isfinite(np.asarray(
+            table["sinkage"], dtype=float))] for table in series]
+        bars = [np.asarray(table["fall"], dtype=float) + side * 0.19 for table in falls
+                for side in (-1, 1)]
+        displacement, force_time, force_sinkage, k_z, audit = self.figures
+        spans = {
+            displacement: (columns(series, "t"), columns(series, "z_s", "z_us")),
+            force_time: (columns(series, "t"), columns(series, "force")),
+            force_sinkage: (columns(series, "sinkage"), in_soil),
+            k_z: (bars, [[0.0], *columns(falls, "k_z")]),
+            audit: ([self.energy.data["t"]], [self.energy.data[term]
+                                               for term in self.energy.data if term != "t"]),
+        }
+        for plot, (x, y) in spans.items():
+            _fit(plot.x_range, x)
+            _fit(plot.y_range, y)
 
     def _summary(self) -> str:
         def line(case, result):
