@@ -192,8 +192,21 @@ ENGINE = 1e-8
 SERIES = 1e-6
 
 
+#: For every plot: does each of its glyphs with data lie within the plot's axes?
+IN_VIEW = """() => [...Bokeh.documents[0]._all_models.values()].filter(m => m.type === 'Figure')
+    .flatMap(plot => plot.renderers.filter(r => r.data_source.get_length() > 0).map(r => {
+        const inside = (values, range) => Array.from(values).every(v => v === null ||
+            Number.isNaN(v) || (range.start <= v && v <= range.end));
+        const data = r.data_source.data, glyph = r.glyph;
+        return inside(data[glyph.x.field], plot.x_range) &&
+            inside(data[(glyph.y ?? glyph.top).field], plot.y_range);
+    }))"""
+
+
 def assert_plots_show(page, result, case="current") -> None:
-    """The plotted series of `case` are `result`'s, in the plots' units (mm, N)."""
+    """The plotted series of `case` are `result`'s, in the plots' units (mm, N), in view."""
+    in_view = page.evaluate(IN_VIEW)
+    assert len(in_view) >= 12 and all(in_view)  # 4 series, k_z bars, 7 energy terms at least
     series = result.timeseries
     np.testing.assert_allclose(source_column(page, f"{case}-series", "t"), series["time [s]"],
                                rtol=SERIES)
