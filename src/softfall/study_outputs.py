@@ -1,0 +1,97 @@
+"""What a study keeps of each case: a few numbers per case from the per-fall dataset of
+:func:`softfall.batch.simulate_many`, and the evaluation of a study's cases on the engine.
+
+The outputs (:data:`OUTPUTS`, SI units):
+
+``sinkage_max_first`` [m]
+    the deepest sinkage of fall 1 (``sinkage_max`` at fall 1);
+``force_max_first`` [N]
+    the largest soil force of fall 1 (``force_max`` at fall 1);
+``falls`` [-]
+    the number of falls the run recorded: the falls to rest where the run ended at rest; a run
+    that ended at ``t_end`` or ``max_falls`` is censored there (the ``termination`` variable
+    of the store says which);
+``lifted_out`` [-]
+    1 where the suspension pulled the wheel out of the soil after fall 1 (fall 1 has a
+    lift-off time), 0 where it stayed in. A categorical output: its mean is the probability
+    of lifting out, and its indices are those of the 0/1 indicator, i.e. of the variance of
+    that probability over the inputs;
+``rut_depth_last`` [m]
+    the depth below the original surface where the wheel ends: the rut it left at its last
+    lift-off (``rut_depth`` of the last fall) or, where it ended in the soil (at rest, or at
+    ``t_end`` in contact), the deepest point of its last fall: where that fall touched down
+    (the rut of the fall before, 0 for fall 1) plus the sinkage from touch-down to the deepest
+    point (``sinkage_max - sinkage_touch``, which holds whichever surface the memory counts
+    sinkage from);
+``work_soil_total`` [J]
+    the work of the soil force summed over every fall (energy the soil took).
+
+The damper's work is not among them: the compiled batch kernel does not return it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pandas as pd
+
+if TYPE_CHECKING:
+    import xarray as xr
+
+    from .scenario import Scenario
+
+#: Each output: (SI unit, what it is).
+OUTPUTS = {
+    "sinkage_max_first": ("m", "deepest sinkage of fall 1"),
+    "force_max_first": ("N", "largest soil force of fall 1"),
+    "falls": ("1", "number of falls recorded (falls to rest where the run ended at rest)"),
+    "lifted_out": ("1", "1 where the wheel lifted out of the soil after fall 1, else 0"),
+    "rut_depth_last": ("m", "rut depth after the last fall"),
+    "work_soil_total": ("J", "work of the soil force over every fall"),
+}
+
+
+def label(output: str) -> str:
+    """``"name [unit]"`` of an output, ``[-]`` where it is dimensionless."""
+    unit = OUTPUTS[output][0]
+    return f"{output} [{'-' if unit == '1' else unit}]"
+
+
+def reduce_outputs(dataset: xr.Dataset) -> xr.Dataset:
+    """The outputs of :data:`OUTPUTS` of each case of a :func:`softfall.batch.simulate_many`
+    dataset (dims ``case``, ``fall``): dims ``case``, with the cases' inputs (coordinates
+    ``input_*``), ``termination`` and ``error`` kept. A top-level function, so that a Dask
+    worker can run it on its chunk."""
+    import xarray as xr
+
+    falls = dataset["falls"]
+    last = dataset.isel(fall=(falls - 1).clip(min=0))
+    before = dataset["rut_depth"].isel(fall=(falls - 2).clip(min=0)).where(falls > 1, 0.0)
+    deepest = before + last["sinkage_max"] - last["sinkage_touch"]
+    first = dataset.isel(fall=0)
+    values = {
+        "sinkage_max_first": first["sinkage_max"],
+        "force_max_first": first["force_max"],
+        "falls": falls.astype(float),
+        "lifted_out": np.isfinite(first["liftoff_time"]).astype(float),
+        "rut_depth_last": last["rut_depth"].fillna(deepest),
+        "work_soil_total": dataset["work_soil"].sum("fall", skipna=True),
+    }
+    kept = {}
+    for name, value in values.items():
+        unit, long_name = OUTPUTS[name]
+        kept[name] = value.drop_vars("fall", errors="ignore").assign_attrs(units=unit,
+                                                                            long_name=long_name)
+    for name in ("termination", "error"):
+        kept[name] = dataset[name]
+    return xr.Dataset(kept, attrs=dataset.attrs)
+
+
+def evaluate_cases(base: Scenario, cases: pd.DataFrame, *,
+                   progress: Callable[[int], object] | None = None) -> xr.Dataset:
+    """The outputs of every case (rows of `cases` overriding `base`) on the fast engine."""
+    from .batch import simulate_many
+
+    return reduce_outputs(simulate_many(base, cases, progress=progress))
