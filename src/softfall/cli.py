@@ -6,6 +6,7 @@ outputs are never overwritten without ``--force``.
 """
 
 import functools
+import importlib
 import math
 import sys
 import warnings
@@ -20,6 +21,7 @@ from rich.table import Table
 from .errors import SoftfallInputError
 from .outputs import prepare_outputs, write_set
 from .rules import RULES
+from .scaleout import scheduler_option
 
 #: Wide enough for the per-fall table when the output is a file or a pipe.
 PIPE_WIDTH = 160
@@ -224,7 +226,8 @@ def sweep(spec, out_dir, force):
 @click.option("--model", type=click.Choice(["bekker", "upadhyaya", "reece", "wong", "all"]),
               default="bekker", show_default=True, help="What to fit (Bekker always is).")
 @click.option("--out", "out_dir", type=click.Path(path_type=Path), default=Path("fit-out"),
-              show_default=True, help="Folder for soil.toml, fit.png and summary.csv.")
+              show_default=True, help="Folder for soil.toml, fit.png, summary.csv and "
+              "soil-covariance.csv (Bekker's estimates and their covariance).")
 @click.option("--cohesion", type=float, default=0.0, show_default=True,
               help="Soil cohesion [Pa], for Reece's form and the soil file.")
 @click.option("--unit-weight", type=float, default=0.0, show_default=True,
@@ -237,7 +240,8 @@ def fit(data, model, out_dir, cohesion, unit_weight, force):
 
     cohesion = RULES["cohesion"].check("--cohesion", cohesion)
     unit_weight = RULES["unit_weight"].check("--unit-weight", unit_weight)
-    targets = prepare_outputs(out_dir, ("soil.toml", "fit.png", "summary.csv"), force)
+    targets = prepare_outputs(out_dir, ("soil.toml", "fit.png", "summary.csv",
+                                        fitting.COVARIANCE_FILE), force)
     table = fitting.read_plate_tests(data)
     models = fitting.MODELS if model == "all" else (model,)
     if model == "all" and not (cohesion > 0 and unit_weight > 0):
@@ -263,10 +267,12 @@ def fit(data, model, out_dir, cohesion, unit_weight, force):
                          soft_wrap=True)
     text = fitting.soil_file_text(fits["bekker"], Path(data).name, cohesion, fits.get("wong"))
     figure = fitting.plot_fits(table, fits["bekker"])
+    covariance = fitting.covariance_table(fits["bekker"])
     out_dir.mkdir(parents=True, exist_ok=True)
     write_set({targets[0]: lambda p: Path(p).write_text(text),
                targets[1]: lambda p: figure.savefig(p, dpi=120, format="png"),
-               targets[2]: lambda p: summary.to_csv(p, index=False)})
+               targets[2]: lambda p: summary.to_csv(p, index=False),
+               targets[3]: lambda p: covariance.to_csv(p, index=False)})
     console.print("wrote " + ", ".join(str(t) for t in targets), highlight=False)
 
 
@@ -366,3 +372,104 @@ def explore(scenario, port, address, allow_origins, no_browser):
 
     serve(scenario, port=port, address=address, show=not no_browser,
           allow_origins=allow_origins)
+
+
+# --- sensitivity and uq studies -----------------------------------------------------------
+
+
+def _study_progress(count: int):
+    """A progress bar over a study's cases (on stderr, when it is a terminal)."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+
+    bar = Progress(BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), console=errors,
+                   transient=True, disable=not errors.is_terminal)
+    task = bar.add_task("cases", total=count)
+    return bar, lambda done: bar.update(task, completed=done)
+
+
+def _run_study(spec, out_dir, force, scheduler, resume, command):
+    """Read a study, check its outputs and store, run it on the engine: (study, files, run)."""
+    from .scaleout import check_store
+    from .study import case_count, read_study
+    from .study_outputs import engine_evaluator
+
+    module = importlib.import_module(f"softfall.{command}")
+    study = read_study(spec, command)
+    targets = prepare_outputs(out_dir, module.FILES, force)
+    store = check_store(out_dir / module.STORE, force=force, resume=resume)
+    for marginal in study.marginals:
+        console.print(escape(f"input {marginal.text}, sampled in [{marginal.low:g}, "
+                             f"{marginal.high:g}] (SI)"), highlight=False)
+    load_fast_engine()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    bar, progress = _study_progress(case_count(study))
+    evaluate = engine_evaluator(study.base, store=store, scheduler=scheduler, resume=resume,
+                                overwrite=force, progress=progress)
+    with bar:
+        result = getattr(module, f"run_{command}")(study, evaluate)
+    return result, targets, store
+
+
+def _say_written(result, targets, store):
+    failed = int((result.outputs.isna().any(axis=1)).sum())
+    console.print(f"{len(result.cases)} cases ({failed} without every output); wrote "
+                  + ", ".join(str(p) for p in [*targets, store]), highlight=False)
+
+
+@main.command(short_help="Which uncertain inputs drive each output (Sobol', Morris).")
+@click.argument("spec", type=click.Path(path_type=Path))
+@click.option("--out", "out_dir", type=click.Path(path_type=Path),
+              default=Path("sensitivity-out"), show_default=True,
+              help="Folder for indices.csv, convergence.csv, summary.csv, the plots and the "
+                   "store samples.zarr.")
+@click.option("--force", is_flag=True, help="Overwrite existing outputs.")
+@scheduler_option
+@clean_errors
+def sensitivity(spec, out_dir, force, scheduler, resume):
+    """Global sensitivity of the outputs to the uncertain inputs of a study SPEC (TOML), by
+    SALib: Sobol' indices (S1, ST, S2, 95 % bootstrap intervals) or Morris screening."""
+    from .sensitivity import ranking, write_sensitivity
+
+    result, targets, store = _run_study(spec, out_dir, force, scheduler, resume,
+                                        "sensitivity")
+    write_sensitivity(result, targets)
+    console.print("inputs independent (Sobol' and Morris assume it); lifted_out: indices of "
+                  "its 0/1 indicator, its mean (summary.csv) the probability", highlight=False)
+    for line in ranking(result):
+        console.print(escape(line), highlight=False, soft_wrap=True)
+    for message in result.notes:
+        errors.print(f"[yellow]warning:[/] {escape(message)}", highlight=False, soft_wrap=True)
+    _say_written(result, targets, store)
+
+
+@main.command(short_help="Carry input uncertainty to the outputs (Monte Carlo, QMC).")
+@click.argument("spec", type=click.Path(path_type=Path))
+@click.option("--out", "out_dir", type=click.Path(path_type=Path), default=Path("uq-out"),
+              show_default=True,
+              help="Folder for statistics.csv, exceedance.csv, distributions.png and the store "
+                   "samples.zarr.")
+@click.option("--force", is_flag=True, help="Overwrite existing outputs.")
+@scheduler_option
+@clean_errors
+def uq(spec, out_dir, force, scheduler, resume):
+    """Propagate the input distributions of a study SPEC (TOML) through the engine:
+    percentiles, distributions and probabilities of exceeding thresholds."""
+    from .uq import write_uq
+
+    result, targets, store = _run_study(spec, out_dir, force, scheduler, resume, "uq")
+    write_uq(result, targets)
+    if result.study.correlation is not None:
+        console.print("correlated inputs: Gaussian copula", highlight=False)
+    for row in result.statistics.itertuples():
+        percentiles = ", ".join(f"{column} {getattr(row, column):.4g}"
+                                for column in result.statistics.columns
+                                if column.startswith("p"))
+        console.print(f"{row.output}{f' ({row.variant})' if row.variant else ''} \\[{row.unit}]: "
+                      f"mean {row.mean:.4g}, sd {row.sd:.3g}, {percentiles}", highlight=False)
+    for row in result.exceedance.itertuples():
+        unit = "" if row.unit == "1" else f" {row.unit}"
+        console.print(f"P({row.output} > {row.threshold:g}{unit})"
+                      f"{f' ({row.variant})' if row.variant else ''} = "
+                      f"{row.probability:.4g}, 95 % interval [{row.low:.4g}, {row.high:.4g}] "
+                      f"({row.exceeding} of {row.cases})", highlight=False)
+    _say_written(result, targets, store)

@@ -39,6 +39,10 @@ CORRELATION_LIMIT = 0.95
 #: Normal quantile of the reported 95 % intervals.
 Z95 = 1.959963984540054
 
+#: The file of Bekker's estimates and their covariance that ``softfall fit`` writes beside
+#: ``soil.toml`` (see :func:`covariance_table`).
+COVARIANCE_FILE = "soil-covariance.csv"
+
 UNIT_KINDS = {"plate_size": "length", "sinkage": "length", "pressure": "pressure"}
 
 
@@ -55,6 +59,9 @@ class Fit:
     warnings: list = field(default_factory=list)
     correlation: float = float("nan")
     rmse_unit: str = "Pa"
+    #: Covariance of the estimates (SI), rows and columns in the order of `values`; None where
+    #: the fit does not give one.
+    covariance: np.ndarray | None = None
 
     def interval(self, name):
         """95 % confidence interval of a parameter (normal approximation)."""
@@ -238,7 +245,7 @@ def fit_bekker(table) -> Fit:
     fit = Fit("bekker", dict(zip(("k_c", "k_phi", "n"), values.tolist(), strict=True)),
               dict(zip(("k_c", "k_phi", "n"), errors.tolist(), strict=True)),
               {"k_c": "N/m^(n+1)", "k_phi": "N/m^(n+2)", "n": "-"}, r2, rmse,
-              correlation=float(correlation))
+              correlation=float(correlation), covariance=covariance)
     if abs(correlation) > CORRELATION_LIMIT:
         fit.warnings.append(
             f"k_c and k_phi are poorly identified (correlation {correlation:+.4f}): the plate "
@@ -335,6 +342,18 @@ def soil_file_text(bekker: Fit, source: str, cohesion: float, wong: Fit | None =
         lines += [f'"wong_k0 [N/m^3]" = {float(wong.values["k_0"])!r}',
                   f'"wong_kuA [N/m^4]" = {float(wong.values["k_uA"])!r}']
     return "\n".join(lines) + "\n"
+
+
+def covariance_table(fit: Fit) -> pd.DataFrame:
+    """The estimates of `fit` and their covariance (SI), one row per parameter: ``parameter``,
+    ``unit``, ``value`` and a column per parameter. ``softfall uq`` samples a fitted soil from
+    it (``soil = { fit = ".../soil.toml" }``)."""
+    names = list(fit.values)
+    table = pd.DataFrame(fit.covariance, columns=names)
+    table.insert(0, "value", [fit.values[name] for name in names])
+    table.insert(0, "unit", [fit.units[name] for name in names])
+    table.insert(0, "parameter", names)
+    return table
 
 
 # --- synthetic tests --------------------------------------------------------------------------

@@ -6,9 +6,9 @@ elementary effects on a grid of ``levels``), mapped to each input's distribution
 CDF (a Morris level ``i`` of ``L`` at the probability ``(i + 1/2) / L``, so that unbounded laws
 stay finite), run on the engine, reduced to the outputs of :mod:`softfall.study_outputs`, and
 analysed by SALib: first-order ``S1``, total ``ST`` and second-order ``S2`` Sobol' indices
-with 95 % bootstrap intervals, or Morris's ``mu_star`` (mean absolute effect of moving an
-input across its whole probability range, in the output's unit) with its 95 % interval and
-``sigma``. Inputs must be independent (Sobol' indices assume it): a spec with a correlation is
+with 95 % bootstrap intervals, or Morris's ``mu_star`` (the mean absolute change of the output
+when one input moves by half of its probability range, the Morris step, in the output's unit)
+with its 95 % interval, and ``sigma``, the standard deviation of those changes. Inputs must be independent (Sobol' indices assume it): a spec with a correlation is
 refused.
 
 Convergence: the indices are computed at N/2 and N (the Saltelli and Morris samples of N/2 are
@@ -91,10 +91,16 @@ def _indices(study: Study, unit: np.ndarray, values: np.ndarray) -> list[dict]:
         found = morris.analyze(problem(study), unit, values, conf_level=CONFIDENCE,
                                num_resamples=study.options["resamples"],
                                num_levels=study.options["levels"], seed=study.seed)
+    # SALib divides each change of the output by the step in its grid units, p / (2 (p - 1));
+    # the step is half of each input's probability range (p/2 levels of 1/p): report the
+    # output's change itself
+    levels = study.options["levels"]
+    step = levels / (2 * (levels - 1))
     for i, name in enumerate(study.names):
-        rows += [{"index": "mu_star", "input": name, "other": "", "value": found["mu_star"][i],
-                  "confidence": found["mu_star_conf"][i]},
-                 {"index": "sigma", "input": name, "other": "", "value": found["sigma"][i],
+        rows += [{"index": "mu_star", "input": name, "other": "",
+                  "value": found["mu_star"][i] * step,
+                  "confidence": found["mu_star_conf"][i] * step},
+                 {"index": "sigma", "input": name, "other": "", "value": found["sigma"][i] * step,
                   "confidence": np.nan}]
     return rows
 
@@ -191,12 +197,6 @@ def run_sensitivity(study: Study, evaluate: Callable[[pd.DataFrame], pd.DataFram
                        pd.concat(checks, ignore_index=True), notes)
 
 
-def engine_outputs(dataset) -> pd.DataFrame:
-    """The outputs of :data:`softfall.study_outputs.OUTPUTS` as a table, from a reduced
-    dataset."""
-    return pd.DataFrame({name: dataset[name].to_numpy() for name in OUTPUTS})
-
-
 def output_summary(result: Sensitivity) -> pd.DataFrame:
     """Mean, standard deviation and range of each output (per variant): for ``lifted_out``,
     the mean is the probability of lifting out."""
@@ -207,3 +207,39 @@ def output_summary(result: Sensitivity) -> pd.DataFrame:
     table.insert(1, "unit", [OUTPUTS[name][0] if name in OUTPUTS else "" for name in
                              table["output"]])
     return table
+
+
+#: The files ``softfall sensitivity`` writes (besides the store, :data:`STORE`).
+FILES = ("indices.csv", "convergence.csv", "summary.csv", "indices.png", "scatter.png")
+#: The Zarr store of every case's inputs and outputs, in the output folder.
+STORE = "samples.zarr"
+
+
+def write_sensitivity(result: Sensitivity, targets: list) -> None:
+    """Write :data:`FILES` to `targets` as one set (:func:`softfall.outputs.write_set`)."""
+    from .outputs import write_set
+    from .study_plots import indices_figure, scatter_figure
+
+    bars = indices_figure(result.indices, result.study.method)
+    scatter = scatter_figure(result.cases, result.outputs, result.indices, result.study.method,
+                             result.study.variant_labels(result.cases))
+    summary = output_summary(result)
+    write_set({targets[0]: lambda p: result.indices.to_csv(p, index=False),
+               targets[1]: lambda p: result.convergence.to_csv(p, index=False),
+               targets[2]: lambda p: summary.to_csv(p, index=False),
+               targets[3]: lambda p: bars.savefig(p, dpi=110, format="png"),
+               targets[4]: lambda p: scatter.savefig(p, dpi=110, format="png")})
+
+
+def ranking(result: Sensitivity) -> list[str]:
+    """One line per output (and variant): its inputs by total index (Sobol') or mu_star
+    (Morris), largest first, with their 95 % intervals."""
+    index = "ST" if result.study.method == "sobol" else "mu_star"
+    lines = []
+    table = result.indices[result.indices["index"] == index]
+    for (output, variant), rows in table.groupby(["output", "variant"], sort=False):
+        rows = rows.sort_values("value", ascending=False)
+        ranked = ", ".join(f"{row.input} {row.value:.3g}+-{row.confidence:.2g}"
+                           for row in rows.itertuples())
+        lines.append(f"{output}{f' ({variant})' if variant else ''}: {index} {ranked}")
+    return lines

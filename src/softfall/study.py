@@ -45,6 +45,7 @@ from scipy import stats
 
 from .batch import CHOICES, INPUTS, NUMERIC
 from .errors import SoftfallInputError
+from .fit import COVARIANCE_FILE
 from .rules import FINITE, POSITIVE, RULES, Rule
 from .scenario import Scenario, load_scenario
 from .units import UNITS, read_text, read_toml, split_key, to_si
@@ -68,8 +69,6 @@ METHODS = {"sensitivity": ("sobol", "morris"), "uq": ("qmc", "mc")}
 SAMPLES = Rule(2, 2**24, whole=True)
 LEVELS = Rule(2, 100, whole=True)
 FRACTION = Rule(0.0, 1.0, low_open=True)
-#: The covariance file ``softfall fit`` writes next to ``soil.toml``.
-COVARIANCE_FILE = "soil-covariance.csv"
 
 
 def si_kind(name: str) -> str:
@@ -360,6 +359,7 @@ def read_study(path: str | os.PathLike, command: str) -> Study:
     for key, (rule, default) in OPTIONS[command].items():
         value = spec.get(key, default)
         options[key] = value if rule is None else rule.check(f"{where}: {key}", value)
+        options[key] = int(options[key]) if rule is not None and rule.whole else options[key]
     if not isinstance(options.get("second_order", True), bool):
         raise SoftfallInputError(f"{where}: second_order = {options['second_order']!r}: must "
                                  "be true or false")

@@ -48,13 +48,16 @@ OUTPUTS = {
     "force_max_first": ("N", "largest soil force of fall 1"),
     "falls": ("1", "number of falls recorded (falls to rest where the run ended at rest)"),
     "lifted_out": ("1", "1 where the wheel lifted out of the soil after fall 1, else 0"),
-    "rut_depth_last": ("m", "rut depth after the last fall"),
+    "rut_depth_last": ("m", "depth below the original surface where the wheel ends"),
     "work_soil_total": ("J", "work of the soil force over every fall"),
 }
 
 
 def label(output: str) -> str:
-    """``"name [unit]"`` of an output, ``[-]`` where it is dimensionless."""
+    """``"name [unit]"`` of an output, ``[-]`` where it is dimensionless (an output that is not
+    one of :data:`OUTPUTS`, e.g. a test function's, bare)."""
+    if output not in OUTPUTS:
+        return output
     unit = OUTPUTS[output][0]
     return f"{output} [{'-' if unit == '1' else unit}]"
 
@@ -89,9 +92,19 @@ def reduce_outputs(dataset: xr.Dataset) -> xr.Dataset:
     return xr.Dataset(kept, attrs=dataset.attrs)
 
 
-def evaluate_cases(base: Scenario, cases: pd.DataFrame, *,
-                   progress: Callable[[int], object] | None = None) -> xr.Dataset:
-    """The outputs of every case (rows of `cases` overriding `base`) on the fast engine."""
-    from .batch import simulate_many
+def engine_evaluator(base: Scenario, *, store=None, scheduler: str = "threads",
+                     resume: bool = False, overwrite: bool = False,
+                     progress: Callable[[int], object] | None = None
+                     ) -> Callable[[pd.DataFrame], pd.DataFrame]:
+    """A study's evaluation on the engine: cases (rows overriding `base`) to a table of the
+    outputs of :data:`OUTPUTS`, one row per case, run by :func:`softfall.scaleout.run_study`
+    on `scheduler` into the Zarr `store` (inputs, outputs, termination and error of every
+    case; `resume` continues a stopped study there)."""
+    from .scaleout import run_study
 
-    return reduce_outputs(simulate_many(base, cases, progress=progress))
+    def evaluate(cases: pd.DataFrame) -> pd.DataFrame:
+        dataset = run_study(base, cases, scheduler=scheduler, store=store, resume=resume,
+                            overwrite=overwrite, reduce=reduce_outputs, progress=progress)
+        return pd.DataFrame({name: dataset[name].to_numpy() for name in OUTPUTS})
+
+    return evaluate

@@ -33,29 +33,34 @@ def _grid(rows: int, columns: int, width: float, height: float):
 
 
 def indices_figure(indices: pd.DataFrame, method: str) -> Figure:
-    """A bar chart per output (and variant): S1 and ST of each input with their 95 % intervals
-    (Sobol'), or mu_star with its interval (Morris)."""
+    """A bar chart per output: S1 and ST of each input with their 95 % intervals (Sobol'), or
+    mu_star with its interval (Morris), the variants side by side."""
     shown = ["S1", "ST"] if method == "sobol" else ["mu_star"]
-    panels = list(indices[["output", "variant"]].drop_duplicates().itertuples(index=False))
-    columns = min(3, max(1, len(panels)))
-    figure, axes = _grid(-(-len(panels) // columns), columns, 4.6, 3.2)
-    for axis in axes.flat[len(panels):]:
+    outputs = list(dict.fromkeys(indices["output"]))
+    series = [(variant, index) for variant in dict.fromkeys(indices["variant"])
+              for index in shown]
+    columns = min(3, max(1, len(outputs)))
+    figure, axes = _grid(-(-len(outputs) // columns), columns, 4.6, 3.2)
+    for axis in axes.flat[len(outputs):]:
         axis.set_visible(False)
-    for axis, (output, variant) in zip(axes.flat, panels, strict=False):
-        rows = indices[(indices["output"] == output) & (indices["variant"] == variant)]
+    for axis, output in zip(axes.flat, outputs, strict=False):
+        rows = indices[indices["output"] == output]
         names = list(dict.fromkeys(rows["input"]))
-        width = 0.8 / len(shown)
-        for number, index in enumerate(shown):
-            chosen = rows[rows["index"] == index].set_index("input").reindex(names)
-            axis.bar(np.arange(len(names)) + (number - (len(shown) - 1) / 2) * width,
-                     chosen["value"], width, yerr=chosen["confidence"], capsize=3, label=index)
+        width = 0.8 / len(series)
+        for number, (variant, index) in enumerate(series):
+            chosen = rows[(rows["index"] == index) & (rows["variant"] == variant)]
+            chosen = chosen.set_index("input").reindex(names)
+            axis.bar(np.arange(len(names)) + (number - (len(series) - 1) / 2) * width,
+                     chosen["value"], width, yerr=chosen["confidence"], capsize=2,
+                     label=f"{index} {variant.split('=')[-1]}".strip())
         axis.set_xticks(np.arange(len(names)), names, rotation=30, ha="right", fontsize=8)
-        unit = "[-]" if method == "sobol" else label(output).split(" ", 1)[1]
-        axis.set(title=f"{output}{f', {variant}' if variant else ''}",
-                 ylabel=f"{'index' if method == 'sobol' else 'mu_star'} {unit}")
+        unit = "[-]" if method == "sobol" else label(output).removeprefix(output).strip()
+        axis.set(title=output, ylabel=f"{'index' if method == 'sobol' else 'mu_star'} {unit}")
         axis.axhline(0, color="k", lw=0.5)
         axis.legend(fontsize=7)
-    figure.suptitle("sensitivity indices with 95 % bootstrap intervals", fontsize=10)
+    variants = ", ".join(v for v in dict.fromkeys(indices["variant"]) if v)
+    figure.suptitle("sensitivity indices with 95 % bootstrap intervals"
+                    + (f" ({variants})" if variants else ""), fontsize=10)
     return figure
 
 

@@ -125,3 +125,20 @@ def run_uq(study: Study, evaluate: Callable[[pd.DataFrame], pd.DataFrame]) -> Pr
     return Propagation(study, cases, outputs, statistics(study, outputs, variants),
                        exceedance(study, outputs, variants))
 
+
+
+#: The files ``softfall uq`` writes (besides the store, :data:`STORE`).
+FILES = ("statistics.csv", "exceedance.csv", "distributions.png")
+STORE = "samples.zarr"
+
+
+def write_uq(result: Propagation, targets: list) -> None:
+    """Write :data:`FILES` to `targets` as one set (:func:`softfall.outputs.write_set`)."""
+    from .outputs import write_set
+    from .study_plots import uq_figure
+
+    figure = uq_figure(result.outputs, result.study.variant_labels(result.cases),
+                       thresholds(result.study))
+    write_set({targets[0]: lambda p: result.statistics.to_csv(p, index=False),
+               targets[1]: lambda p: result.exceedance.to_csv(p, index=False),
+               targets[2]: lambda p: figure.savefig(p, dpi=110, format="png")})
