@@ -55,8 +55,8 @@ def test_ishigami_indices_through_the_study_match_the_closed_form(tmp_path):
     write_sensitivity(result, targets)
     table = pd.read_csv(tmp_path / "indices.csv", keep_default_na=False, na_values=[""])
     s1, st, s2 = ishigami_indices()
-    # Tolerance: 0.03 absolute, about twice the 95 % bootstrap half-width at N = 2048 (which
-    # is 0.01-0.02 here), and the analytic value must lie within 1.5 intervals of the estimate.
+    # Tolerance: 0.03 absolute (the 95 % bootstrap half-widths are 0.02-0.06 at N = 2048), and
+    # the analytic value must lie within 1.5 of those half-widths of the estimate.
     for index, expected in (("S1", s1), ("ST", st)):
         for name, value in expected.items():
             row = table[(table["index"] == index) & (table["input"] == name)].iloc[0]

@@ -401,7 +401,6 @@ def _run_study(spec, out_dir, force, scheduler, resume, command):
         console.print(escape(f"input {marginal.text}, sampled in [{marginal.low:g}, "
                              f"{marginal.high:g}] (SI)"), highlight=False)
     load_fast_engine()
-    out_dir.mkdir(parents=True, exist_ok=True)
     bar, progress = _study_progress(case_count(study))
     evaluate = engine_evaluator(study.base, store=store, scheduler=scheduler, resume=resume,
                                 overwrite=force, progress=progress)
