@@ -5,6 +5,7 @@ Bad input exits with status 2 and one line naming the field, the value and what 
 outputs are never overwritten without ``--force``.
 """
 
+import contextlib
 import functools
 import math
 import sys
@@ -20,6 +21,7 @@ from rich.table import Table
 from .errors import SoftfallInputError
 from .outputs import prepare_outputs, write_set
 from .rules import RULES
+from .scaleout import chunk_option, scheduler_option
 
 #: Wide enough for the per-fall table when the output is a file or a pipe.
 PIPE_WIDTH = 160
@@ -70,6 +72,30 @@ def clean_errors(command):
 
 def say_interrupted() -> None:
     errors.print("[yellow]interrupted:[/] stopped; no output was written", highlight=False)
+
+
+@contextlib.contextmanager
+def stopped_study(store: Path):
+    """Ctrl-C in a study that streams into `store`: one line saying that it resumes (exit 130);
+    the chunks written stay in the store."""
+    try:
+        yield
+    except KeyboardInterrupt:
+        errors.print(f"[yellow]interrupted:[/] stopped; {escape(str(store))} keeps the cases "
+                     "done: run the same command with --resume to continue", highlight=False,
+                     soft_wrap=True)
+        sys.exit(130)
+
+
+@contextlib.contextmanager
+def case_progress(total: int):
+    """A progress bar of cases done (on a terminal only): yields ``progress(done)``."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+
+    with Progress(BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), console=errors,
+                  transient=True, disable=not errors.is_terminal) as bar:
+        task = bar.add_task("cases", total=total)
+        yield lambda done: bar.update(task, completed=done)
 
 
 class OneLineGroup(click.Group):
@@ -199,24 +225,24 @@ def paper(scenario_path, out_dir, force):
 @main.command(short_help="Run a sweep of many cases.")
 @click.argument("spec", type=click.Path(path_type=Path))
 @click.option("--out", "out_dir", type=click.Path(path_type=Path), default=Path("sweep-out"),
-              show_default=True, help="Folder to write sweep.nc and heatmap.png into.")
-@click.option("--force", is_flag=True, help="Overwrite existing outputs.")
+              show_default=True, help="Folder to write sweep.zarr (the cases, as they finish), "
+              "sweep.nc and heatmap.png into.")
+@click.option("--force", is_flag=True, help="Overwrite existing outputs (and start over).")
+@scheduler_option
+@chunk_option
 @clean_errors
-def sweep(spec, out_dir, force):
+def sweep(spec, out_dir, force, scheduler, resume, chunk_cases):
     """Run the cases of a sweep SPEC (TOML) on the fast engine, in parallel."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
-
     from .sweep import plan_sweep, run_sweep
 
-    plan = plan_sweep(spec, out_dir, force)
+    plan = plan_sweep(spec, out_dir, force, resume)
     load_fast_engine()
-    with Progress(BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), console=errors,
-                  transient=True, disable=not errors.is_terminal) as bar:
-        task = bar.add_task("cases", total=len(plan.cases))
-        dataset = run_sweep(plan, progress=lambda done: bar.update(task, completed=done))
+    with stopped_study(plan.store), case_progress(len(plan.cases)) as progress:
+        dataset = run_sweep(plan, progress=progress, scheduler=scheduler,
+                            chunk_cases=chunk_cases)
     failed = int((dataset["error"] > 0).sum())
     console.print(f"{len(plan.cases)} cases, {failed} stopped on an error; wrote "
-                  + ", ".join(str(p) for p in plan.targets), highlight=False)
+                  + ", ".join(str(p) for p in [plan.store, *plan.targets]), highlight=False)
 
 
 @main.command(short_help="Fit soil parameters to plate-sinkage tests.")

@@ -27,15 +27,14 @@ minute, before its first chunk.
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
 import hashlib
+import itertools
 import os
 import re
 import shutil
 from collections.abc import Callable, Iterator
-from concurrent.futures import ThreadPoolExecutor
-from concurrent.futures import as_completed as threads_completed
-from contextlib import contextmanager
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -61,12 +60,12 @@ MIN_CHUNKS = 16
 #: The store's record of complete chunks (1: written whole).
 RECORD = "chunk_complete"
 #: How long to wait for a scheduler given by address [s].
-CONNECT_TIMEOUT = 10
+CONNECT_TIMEOUT = 5
 SCHEDULER_HELP = "threads, local:N (N worker processes) or tcp://HOST:PORT (a Dask scheduler)"
 _ADDRESS = re.compile(r"tcp://[^\s:/]+:\d{1,5}")
 
 
-@dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True)
 class Scheduler:
     """A parsed ``--scheduler``: kind ``threads``, ``local`` (with `workers`) or ``address``."""
 
@@ -131,10 +130,12 @@ def chunk_size_of(count: int) -> int:
 
 
 def run_chunk(rows: np.ndarray, cases: pd.DataFrame, first: int, width: int,
-              reduce: Callable[[xr.Dataset], xr.Dataset] | None) -> xr.Dataset:
-    """One task: the cases `rows` (engine parameters, numbered from `first`) run on one core,
-    their per-fall dataset (`width` falls wide, as the whole study's) reduced by `reduce`."""
-    falls, summary = run_rows(rows, workers=1, chunk_size=len(rows))
+              reduce: Callable[[xr.Dataset], xr.Dataset] | None,
+              workers: int = 1) -> xr.Dataset:
+    """One chunk: the cases `rows` (engine parameters, numbered from `first`) run on `workers`
+    threads, their per-fall dataset (`width` falls wide, as the whole study's) reduced by
+    `reduce`."""
+    falls, summary = run_rows(rows, workers=workers)
     falls = np.pad(falls, ((0, 0), (0, width - falls.shape[1]), (0, 0)))  # NaN-ed as unrun
     dataset = batch_dataset(cases.reset_index(drop=True), falls, summary)
     dataset = dataset.assign_coords(case=("case", np.arange(first, first + len(rows)),
@@ -152,7 +153,7 @@ def _fingerprint(rows: np.ndarray, cases: pd.DataFrame) -> str:
     return digest.hexdigest()
 
 
-@dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True)
 class _Study:
     """What a study runs: checked engine rows, the cases, chunking and its identity."""
 
@@ -169,6 +170,10 @@ class _Study:
     def bounds(self, chunk: int) -> tuple[int, int]:
         low = chunk * self.chunk_cases
         return low, min(low + self.chunk_cases, len(self.rows))
+
+    def size(self, chunk: int) -> int:
+        low, high = self.bounds(chunk)
+        return high - low
 
     def identity(self) -> dict:
         return {"softfall_study": _fingerprint(self.rows, self.cases),
@@ -221,19 +226,31 @@ def _create_store(store: Path, study: _Study, sample: xr.Dataset) -> None:
                      zarr_format=2)
 
 
-def _missing_chunks(group, store: Path, study: _Study) -> np.ndarray:
-    """The chunks an existing store (zarr `group`) still lacks, after checking it holds the
-    same study."""
+def _open_store(store: Path, study: _Study, resume: bool, keep_chunks: bool):
+    """(zarr group, study, chunks to run) of `store`: a new one for `study`, or with `resume`
+    an existing one, checked to hold the same study (with `keep_chunks`, in the store's chunk
+    size) and cleaned of a killed write's temporary files."""
+    import zarr
+
+    if not (resume and store.exists()):
+        shutil.rmtree(store, ignore_errors=True)
+        _create_store(store, study, run_chunk(study.rows[:1], study.cases[:1], 0, study.width,
+                                              study.reduce))
+        return zarr.open_group(store, mode="r+", zarr_format=2), study, np.arange(study.chunks)
+    group = zarr.open_group(store, mode="r+", zarr_format=2)
+    stored = group.attrs.get("softfall_chunk_cases")
+    if keep_chunks and isinstance(stored, int) and stored >= 1:
+        study = dataclasses.replace(study, chunk_cases=stored)
     held = {key: group.attrs.get(key) for key in study.identity()}
-    if held != study.identity():
-        differ = [key.removeprefix("softfall_") for key in held if held[key] !=
-                  study.identity()[key]]
+    differ = [key.removeprefix("softfall_") for key, value in study.identity().items()
+              if held[key] != value]
+    if differ:
         raise SoftfallInputError(
             f"--resume: store {str(store)!r} holds a different study ({', '.join(differ)} "
             "differ); resume with the same cases, or start over with --force")
     for leftover in store.rglob("*.partial"):  # a killed write's temporary file
         leftover.unlink()
-    return np.flatnonzero(np.asarray(group[RECORD][:]) == 0)
+    return group, study, np.flatnonzero(np.asarray(group[RECORD][:]) == 0)
 
 
 def _write_chunk(group, study: _Study, chunk: int, result: xr.Dataset) -> None:
@@ -247,39 +264,70 @@ def _write_chunk(group, study: _Study, chunk: int, result: xr.Dataset) -> None:
     group[RECORD][chunk] = 1
 
 
-@contextmanager
-def _executor(scheduler: Scheduler) -> Iterator[tuple[Callable, Callable, Callable]]:
-    """(submit, as_completed, cancel) on the scheduler; a cluster is closed on the way out."""
-    if scheduler.kind == "threads":
-        pool = ThreadPoolExecutor(available_cores())
-        try:
-            yield pool.submit, threads_completed, lambda futures: [f.cancel() for f in futures]
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
-        return
+def _on_threads(study: _Study, todo) -> Iterator[tuple[int, xr.Dataset]]:
+    """(chunk, result) of each chunk in `todo`, in turn, each on all of this machine's cores
+    (in small pieces, so that a Ctrl-C stops it within a fraction of a second)."""
+    for chunk in todo:
+        low, high = study.bounds(chunk)
+        yield chunk, run_chunk(study.rows[low:high], study.cases[low:high], low, study.width,
+                               study.reduce, workers=available_cores())
+
+
+@contextlib.contextmanager
+def _dask_client(scheduler: Scheduler) -> Iterator[object]:
+    """A client of the scheduler (a new local cluster, or an address), with the compiled engine
+    loaded on every worker; the client and the cluster are closed on the way out."""
     import logging
 
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import Client, LocalCluster
 
+    cluster = None
     if scheduler.kind == "local":
         cluster = LocalCluster(n_workers=scheduler.workers, threads_per_worker=1,
                                processes=True, dashboard_address=None,
                                silence_logs=logging.ERROR)
         client = Client(cluster)
     else:
-        cluster = None
         try:
             client = Client(scheduler.address, timeout=CONNECT_TIMEOUT)
         except (OSError, TimeoutError) as error:
             raise SoftfallInputError(f"--scheduler {scheduler.address!r}: cannot reach the "
                                      f"scheduler ({error})".replace("\n", " ")) from None
     try:
-        client.run(fast.load_engine)  # each worker loads the compiled engine once, from cache
-        yield (lambda *args: client.submit(*args, pure=False), as_completed, client.cancel)
+        client.run(fast.load_engine)  # on each worker, once: from numba's cache when warm
+        yield client
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _on_dask(client, study: _Study, todo) -> Iterator[tuple[int, xr.Dataset]]:
+    """(chunk, result) of each chunk in `todo` as the cluster's workers finish them; a few
+    chunks a worker are in flight at a time (the driver's memory holds only those); the rest
+    are cancelled if the caller stops."""
+    from distributed import as_completed
+
+    waiting = iter(todo)
+    in_flight = {}
+
+    def submit(chunk):
+        low, high = study.bounds(chunk)
+        future = client.submit(run_chunk, study.rows[low:high], study.cases[low:high], low,
+                               study.width, study.reduce, pure=False)
+        in_flight[future] = chunk
+        return future
+
+    window = 2 * max(1, len(client.nthreads()))
+    finished = as_completed([submit(chunk) for chunk in itertools.islice(waiting, window)])
+    try:
+        for future in finished:
+            chunk = in_flight.pop(future)
+            for following in itertools.islice(waiting, 1):
+                finished.add(submit(following))
+            yield chunk, future.result()
+    finally:
+        client.cancel(list(in_flight))
 
 
 def run_study(base: Scenario, cases: pd.DataFrame, *, scheduler: str = "threads",
@@ -311,45 +359,37 @@ def run_study(base: Scenario, cases: pd.DataFrame, *, scheduler: str = "threads"
         raise SoftfallInputError(f"chunk_cases = {chunk_cases!r}: must be a whole number >= 1")
     study = _Study(rows, cases, int(chunk_cases or chunk_size_of(len(rows))),
                    int(rows[:, fast.P["max_falls"]].max(initial=1)), reduce)
-    todo = np.arange(study.chunks)
-    if store is not None:
-        import zarr
-
-        store = check_store(store, force=overwrite, resume=resume)
-        resuming = store.exists() and resume
-        if not resuming:
-            shutil.rmtree(store, ignore_errors=True)
-            _create_store(store, study, run_chunk(rows[:1], cases[:1], 0, study.width, reduce))
-        group = zarr.open_group(store, mode="r+", zarr_format=2)
-        if resuming:
-            todo = _missing_chunks(group, store, study)
-    done = len(rows) - sum(np.diff(study.bounds(chunk))[0] for chunk in todo)
-    if progress:
-        progress(done)
     results = {}
-    with _executor(parsed) as (submit, as_completed, cancel):
-        running = {}
-        for chunk in todo:
-            low, high = study.bounds(chunk)
-            running[submit(run_chunk, rows[low:high], cases[low:high], low, study.width,
-                           reduce)] = chunk
-        try:
-            for future in as_completed(list(running)):
-                chunk = running.pop(future)
-                result = future.result()
-                if store is not None:
-                    _write_chunk(group, study, chunk, result)
-                else:
-                    results[chunk] = result
-                done += int(np.diff(study.bounds(chunk))[0])
-                if progress:
-                    progress(done)
-        except BaseException:
-            cancel(list(running))
-            raise
+    with contextlib.ExitStack() as stack:  # the cluster first: one out of reach stops here
+        client = None if parsed.kind == "threads" else stack.enter_context(_dask_client(parsed))
+        group, todo = None, np.arange(study.chunks)
+        if store is not None:
+            store = check_store(store, force=overwrite, resume=resume)
+            group, study, todo = _open_store(store, study, resume, chunk_cases is None)
+        done = len(rows) - sum(study.size(chunk) for chunk in todo)
+        if progress:
+            progress(done)
+        finished = _on_threads(study, todo) if client is None else _on_dask(client, study, todo)
+        for chunk, result in finished:
+            if group is not None:
+                _write_chunk(group, study, chunk, result)
+            else:
+                results[chunk] = result
+            done += study.size(chunk)
+            if progress:
+                progress(done)
     if store is not None:
         return xr.open_zarr(store, consolidated=True).drop_vars(RECORD)
     whole = xr.concat([results[chunk] for chunk in sorted(results)], dim="case",
                       data_vars="minimal", coords="minimal", compat="override", join="override")
     return whole.drop_vars([n for n in whole.coords if str(n).startswith("input_")]
                            ).assign_coords(_inputs(cases))
+
+
+def chunk_option(function):
+    """The ``--chunk-cases`` option of a command that runs a study."""
+    return click.option(
+        "--chunk-cases", type=click.IntRange(min=1), default=None,
+        help=f"Cases in one task and one chunk of the store [default: up to {CHUNK_CASES:,}; "
+             f"fewer for a small study, so that it is cut in {MIN_CHUNKS} chunks at least]. "
+             "A resumed study keeps its store's.")(function)

@@ -21,10 +21,11 @@ import numpy as np
 import pandas as pd
 
 from . import fast
-from .batch import CHOICES, INPUTS, NUMERIC, batch_dataset, case_matrix, input_attrs, run_rows
+from .batch import CHOICES, INPUTS, NUMERIC, case_matrix, input_attrs
 from .errors import SoftfallInputError
 from .outputs import prepare_outputs, write_set
 from .rules import FINITE, NONNEGATIVE, RULES, Rule, check_table_size
+from .scaleout import check_store
 from .scenario import Scenario, load_scenario
 from .units import read_text, read_toml
 
@@ -285,34 +286,52 @@ def grid_dataset(flat: xr.Dataset, sweep: Sweep) -> xr.Dataset:
 
 @dataclass(frozen=True)
 class SweepPlan:
-    """A checked sweep, ready to run: its cases, their engine rows and where they go."""
+    """A checked sweep, ready to run: its cases, their engine rows and where they go (the
+    files of the set, and the Zarr store the cases stream into)."""
 
     sweep: Sweep
     rows: np.ndarray
     targets: list[Path]
+    store: Path | None = None
+    resume: bool = False
+    force: bool = False
 
     @property
     def cases(self) -> pd.DataFrame:
         return self.sweep.cases
 
 
-def plan_sweep(path: str | os.PathLike, out_dir: str | os.PathLike,
-               force: bool = False) -> SweepPlan:
-    """Check everything a sweep needs before any work: its spec, every case, the outputs."""
+#: The store of a sweep's cases, in its output folder.
+STORE_NAME = "sweep.zarr"
+
+
+def plan_sweep(path: str | os.PathLike, out_dir: str | os.PathLike, force: bool = False,
+               resume: bool = False) -> SweepPlan:
+    """Check everything a sweep needs before any work: its spec, every case, the outputs (with
+    `resume`, the store of a stopped sweep is continued and the set rewritten from it)."""
     sweep = read_sweep(path)
     rows = case_matrix(sweep.base, sweep.cases, where="sweep case")
     names = ["sweep.nc"] + (["heatmap.png"] if sweep.plot is not None else [])
-    return SweepPlan(sweep, rows, prepare_outputs(out_dir, names, force))
+    targets = prepare_outputs(out_dir, names, force or resume)
+    store = check_store(Path(out_dir) / STORE_NAME, force=force, resume=resume)
+    return SweepPlan(sweep, rows, targets, store, resume, force)
 
 
-def run_sweep(plan: SweepPlan, progress: Callable[[int], object] | None = None) -> xr.Dataset:
-    """Run a planned sweep; writes ``sweep.nc`` (NetCDF, see :func:`grid_dataset`) and, with a
-    plot, ``heatmap.png``, as one set (:func:`softfall.outputs.write_set`). Returns the dataset.
-    `progress`, if given, is called with the number of cases done."""
-    flat = batch_dataset(plan.cases, *run_rows(plan.rows, progress=progress))
-    for column in plan.cases.columns:  # NetCDF wants plain types for coordinates
-        if plan.cases[column].dtype == object:
-            flat[f"input_{column}"] = flat[f"input_{column}"].astype(str)
+def run_sweep(plan: SweepPlan, progress: Callable[[int], object] | None = None,
+              scheduler: str = "threads", chunk_cases: int | None = None) -> xr.Dataset:
+    """Run a planned sweep on `scheduler` (see :func:`softfall.scaleout.run_study`), its cases
+    streaming into ``sweep.zarr`` (flat: one ``case`` dimension); then writes ``sweep.nc``
+    (NetCDF, see :func:`grid_dataset`) and, with a plot, ``heatmap.png``, as one set
+    (:func:`softfall.outputs.write_set`). Returns the dataset. `progress`, if given, is called
+    with the number of cases done."""
+    from .scaleout import run_study
+
+    flat = run_study(plan.sweep.base, plan.cases, scheduler=scheduler, store=plan.store,
+                     resume=plan.resume, overwrite=plan.force, chunk_cases=chunk_cases,
+                     progress=progress).load()
+    for variable in flat.variables.values():
+        variable.encoding = {}  # the store's (chunks, compressor) are not NetCDF's
+    flat.attrs = {}
     dataset = grid_dataset(flat, plan.sweep)
     writers: dict[Path, Callable[[Path], object]] = {
         plan.targets[0]: lambda p: dataset.to_netcdf(p, engine="scipy")}
