@@ -31,6 +31,8 @@ def invoke(*arguments):
     return CliRunner().invoke(main, [str(a) for a in arguments])
 
 
+# dask's scheduler warns when another cluster on this machine holds its HTTP port
+@pytest.mark.filterwarnings("ignore:Port 8787 is already in use")
 def test_sensitivity_writes_its_set_and_store_the_same_on_threads_and_a_cluster(tmp_path):
     spec = tmp_path / "spec.toml"
     spec.write_text(SPEC)
@@ -174,6 +176,8 @@ BAD_SPECS = {
                        "percentiles[1] = 100: must be in (0, 100)"),
     "soil fit missing": ("uq", BASE + 'soil = { fit = "nowhere/soil.toml" }\n' + TWO,
                          "soil-covariance.csv': no such file"),
+    "levels odd": ("sensitivity", BASE + 'method = "morris"\nlevels = 5\n' + TWO,
+                   "levels = 5: must be even"),
     "max_interval zero": ("sensitivity", BASE + "max_interval = 0\n" + TWO,
                           "max_interval = 0: must be in (0, 1]"),
     "case beyond the engine": ("sensitivity", inputs(

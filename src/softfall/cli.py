@@ -402,17 +402,7 @@ def explore(scenario, port, address, allow_origins, no_browser):
 # --- sensitivity and uq studies -----------------------------------------------------------
 
 
-def _study_progress(count: int):
-    """A progress bar over a study's cases (on stderr, when it is a terminal)."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
-
-    bar = Progress(BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), console=errors,
-                   transient=True, disable=not errors.is_terminal)
-    task = bar.add_task("cases", total=count)
-    return bar, lambda done: bar.update(task, completed=done)
-
-
-def _run_study(spec, out_dir, force, scheduler, resume, command):
+def _run_study(spec, out_dir, force, scheduler, resume, chunk_cases, command):
     """Read a study, check its outputs and store, run it on the engine: (study, files, run)."""
     from .scaleout import check_store
     from .study import case_count, read_study
@@ -426,10 +416,9 @@ def _run_study(spec, out_dir, force, scheduler, resume, command):
         console.print(escape(f"input {marginal.text}, sampled in [{marginal.low:g}, "
                              f"{marginal.high:g}] (SI)"), highlight=False)
     load_fast_engine()
-    bar, progress = _study_progress(case_count(study))
-    evaluate = engine_evaluator(study.base, store=store, scheduler=scheduler, resume=resume,
-                                overwrite=force, progress=progress)
-    with bar:
+    with stopped_study(store), case_progress(case_count(study)) as progress:
+        evaluate = engine_evaluator(study.base, store=store, scheduler=scheduler, resume=resume,
+                                    overwrite=force, chunk_cases=chunk_cases, progress=progress)
         result = getattr(module, f"run_{command}")(study, evaluate)
     return result, targets, store
 
@@ -448,13 +437,14 @@ def _say_written(result, targets, store):
                    "store samples.zarr.")
 @click.option("--force", is_flag=True, help="Overwrite existing outputs.")
 @scheduler_option
+@chunk_option
 @clean_errors
-def sensitivity(spec, out_dir, force, scheduler, resume):
+def sensitivity(spec, out_dir, force, scheduler, resume, chunk_cases):
     """Global sensitivity of the outputs to the uncertain inputs of a study SPEC (TOML), by
     SALib: Sobol' indices (S1, ST, S2, 95 % bootstrap intervals) or Morris screening."""
     from .sensitivity import ranking, write_sensitivity
 
-    result, targets, store = _run_study(spec, out_dir, force, scheduler, resume,
+    result, targets, store = _run_study(spec, out_dir, force, scheduler, resume, chunk_cases,
                                         "sensitivity")
     write_sensitivity(result, targets)
     console.print("inputs independent (Sobol' and Morris assume it); lifted_out: indices of "
@@ -474,13 +464,15 @@ def sensitivity(spec, out_dir, force, scheduler, resume):
                    "samples.zarr.")
 @click.option("--force", is_flag=True, help="Overwrite existing outputs.")
 @scheduler_option
+@chunk_option
 @clean_errors
-def uq(spec, out_dir, force, scheduler, resume):
+def uq(spec, out_dir, force, scheduler, resume, chunk_cases):
     """Propagate the input distributions of a study SPEC (TOML) through the engine:
     percentiles, distributions and probabilities of exceeding thresholds."""
     from .uq import write_uq
 
-    result, targets, store = _run_study(spec, out_dir, force, scheduler, resume, "uq")
+    result, targets, store = _run_study(spec, out_dir, force, scheduler, resume, chunk_cases,
+                                        "uq")
     write_uq(result, targets)
     if result.study.correlation is not None:
         console.print("correlated inputs: Gaussian copula", highlight=False)

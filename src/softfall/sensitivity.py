@@ -8,8 +8,8 @@ stay finite), run on the engine, reduced to the outputs of :mod:`softfall.study_
 analysed by SALib: first-order ``S1``, total ``ST`` and second-order ``S2`` Sobol' indices
 with 95 % bootstrap intervals, or Morris's ``mu_star`` (the mean absolute change of the output
 when one input moves by half of its probability range, the Morris step, in the output's unit)
-with its 95 % interval, and ``sigma``, the standard deviation of those changes. Inputs must be independent (Sobol' indices assume it): a spec with a correlation is
-refused.
+with its 95 % interval, and ``sigma``, the standard deviation of those changes. Inputs must
+be independent (Sobol' indices assume it): a spec with a correlation is refused.
 
 Convergence: the indices are computed at N/2 and N (the Saltelli and Morris samples of N/2 are
 the first half of those of N); an output is flagged where an interval's half-width exceeds

@@ -360,6 +360,9 @@ def read_study(path: str | os.PathLike, command: str) -> Study:
         value = spec.get(key, default)
         options[key] = value if rule is None else rule.check(f"{where}: {key}", value)
         options[key] = int(options[key]) if rule is not None and rule.whole else options[key]
+    if options.get("levels", 2) % 2:
+        raise SoftfallInputError(f"{where}: levels = {options['levels']}: must be even (the "
+                                 "Morris step is half of the levels)")
     if not isinstance(options.get("second_order", True), bool):
         raise SoftfallInputError(f"{where}: second_order = {options['second_order']!r}: must "
                                  "be true or false")

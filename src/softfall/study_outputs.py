@@ -94,17 +94,18 @@ def reduce_outputs(dataset: xr.Dataset) -> xr.Dataset:
 
 def engine_evaluator(base: Scenario, *, store=None, scheduler: str = "threads",
                      resume: bool = False, overwrite: bool = False,
-                     progress: Callable[[int], object] | None = None
+                     chunk_cases: int | None = None, progress: Callable[[int], object] | None = None
                      ) -> Callable[[pd.DataFrame], pd.DataFrame]:
     """A study's evaluation on the engine: cases (rows overriding `base`) to a table of the
     outputs of :data:`OUTPUTS`, one row per case, run by :func:`softfall.scaleout.run_study`
     on `scheduler` into the Zarr `store` (inputs, outputs, termination and error of every
-    case; `resume` continues a stopped study there)."""
+    case; `resume` continues a stopped study there), `chunk_cases` cases a task."""
     from .scaleout import run_study
 
     def evaluate(cases: pd.DataFrame) -> pd.DataFrame:
         dataset = run_study(base, cases, scheduler=scheduler, store=store, resume=resume,
-                            overwrite=overwrite, reduce=reduce_outputs, progress=progress)
+                            overwrite=overwrite, reduce=reduce_outputs,
+                            chunk_cases=chunk_cases, progress=progress)
         return pd.DataFrame({name: dataset[name].to_numpy() for name in OUTPUTS})
 
     return evaluate
