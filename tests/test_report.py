@@ -24,7 +24,7 @@ PAPER_FIGURES = {
     "fig11_displacements", "fig12_force_time", "fig13_force_time", "fig14_force_sinkage",
     "fig15_force_sinkage"}
 OTHER_FIGURES = {"beyond_force_laws", "beyond_memories", "beyond_sensitivity",
-                 "validation_scm_depth"}
+                 "beyond_sobol_indices", "validation_scm_depth"}
 
 
 def test_all_fifteen_figures_and_every_image_is_valid(built_report):

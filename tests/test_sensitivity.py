@@ -7,7 +7,6 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
-from scipy import stats
 
 from softfall.sensitivity import run_sensitivity, write_sensitivity
 from softfall.study import Marginal, Study
@@ -16,10 +15,6 @@ from softfall.study_outputs import engine_evaluator
 from helpers import EXAMPLES
 
 OPTIONS = {"second_order": True, "levels": 4, "max_interval": 0.1, "resamples": 200}
-
-
-def _uniform(name, low, high):
-    return Marginal(name, stats.uniform(low, high - low), low, high)
 
 
 def ishigami_indices(a=7.0, b=0.1):
@@ -46,8 +41,7 @@ def ishigami(cases: pd.DataFrame) -> pd.DataFrame:
 def test_ishigami_indices_through_the_study_match_the_closed_form(tmp_path):
     # Inputs in a shuffled order and on U(-pi, pi) by their inverse CDF, as an engine input
     # is: a mix-up of columns, of the sample's rows or of the ppf would move the indices.
-    marginals = [Marginal(name, stats.uniform(-math.pi, 2 * math.pi), -math.pi, math.pi)
-                 for name in ("x3", "x1", "x2")]
+    marginals = [Marginal.uniform(name, -math.pi, math.pi) for name in ("x3", "x1", "x2")]
     study = Study(None, marginals, "sobol", 2048, 3, options=OPTIONS)
     result = run_sensitivity(study, ishigami)
     targets = [tmp_path / name for name in ("indices.csv", "convergence.csv", "summary.csv",
@@ -75,7 +69,7 @@ def test_morris_effects_of_a_linear_function_are_its_slopes_times_the_step():
     # Y = 2 x1 + x2 - 0.5 x3 on U(0, 1): moving an input by the Morris step, half of its
     # probability range (= half its range, for a uniform), changes Y by half its slope, exactly,
     # in every trajectory: mu_star = |slope| / 2 and sigma = 0 (to rounding).
-    marginals = [_uniform(name, 0.0, 1.0) for name in ("x1", "x2", "x3")]
+    marginals = [Marginal.uniform(name, 0.0, 1.0) for name in ("x1", "x2", "x3")]
     study = Study(None, marginals, "morris", 30, 5, options={**OPTIONS, "levels": 6})
 
     def linear(cases):
@@ -100,8 +94,8 @@ def test_drop_height_and_k_phi_alone_explain_the_first_fall_sinkage(dry_sand):
     # balances the soil work k z^(n+3/2)/(n+3/2) up to the suspension's share), so the
     # first-order indices add up to ~1 and the totals exceed them by little. Tolerance 0.05:
     # twice the bootstrap half-width of their sum at N = 512.
-    study = Study(dry_sand, [_uniform("drop_height", 0.05, 0.3),
-                             _uniform("k_phi", 0.8e6, 2.4e6)], "sobol", 512, 2, options=OPTIONS)
+    inputs = [Marginal.uniform("drop_height", 0.05, 0.3), Marginal.uniform("k_phi", 0.8e6, 2.4e6)]
+    study = Study(dry_sand, inputs, "sobol", 512, 2, options=OPTIONS)
     result = run_sensitivity(study, engine_evaluator(dry_sand))
     rows = result.indices[result.indices["output"] == "sinkage_max_first"]
     s1 = rows[rows["index"] == "S1"].set_index("input")
@@ -115,8 +109,8 @@ def test_an_input_the_outputs_ignore_gets_no_index(dry_sand):
     # Wong's k_uA enters only the 'wong' memory; the scenario's is 'reset', so no output can
     # depend on it: its indices must be 0 within their intervals (Sobol') and its mu_star 0
     # (Morris), while the drop height's are not.
-    inputs = [_uniform("drop_height", 0.05, 0.3), _uniform("wong_kuA", 1e9, 4e9),
-              _uniform("suspension_damping", 50.0, 400.0)]
+    inputs = [Marginal.uniform("drop_height", 0.05, 0.3), Marginal.uniform("wong_kuA", 1e9, 4e9),
+              Marginal.uniform("suspension_damping", 50.0, 400.0)]
     for method, samples in (("sobol", 64), ("morris", 20)):
         study = Study(dry_sand, inputs, method, samples, 4, options=OPTIONS)
         table = run_sensitivity(study, engine_evaluator(dry_sand)).indices

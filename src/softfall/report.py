@@ -26,6 +26,7 @@ from .page import render_html, render_markdown
 from .report_text import FIGURE_6_SPAN, density_warnings, extrapolated_falls, sections_of
 from .scenario import Scenario, load_scenario
 from .soils import builtin_soils
+from .study_plots import indices_figure
 
 #: Drop heights [m] and gravities [m/s^2] of the sensitivity grid.
 GRID_HEIGHTS = (0.05, 0.15, 0.3)
@@ -40,6 +41,30 @@ WONG_FIGURE_SOIL = "clay"
 ILLUSTRATIVE_WONG = (4.0e6, 1.5e8)
 WONG_NOTE = "illustrative k_0 = 4 MN/m^3, k_uA = 150 MN/m^4: the paper gives none"
 
+#: The paper case's sensitivity study (its changing soil): each input's uniform range (SI) and
+#: the base samples N (N (D + 2) cases: first-order and total indices), kept small so that
+#: the report stays fast. Density: the range the density law was fitted over (Eqs. 13-14);
+#: Table 2's k2, k3: +-50 %.
+SOBOL_INPUTS = {"density": (1500.0, 1800.0), "multipass_k2": (0.0836, 0.2508),
+                "multipass_k3": (0.0174, 0.0522), "drop_height": (0.05, 0.3),
+                "suspension_damping": (50.0, 400.0)}
+SOBOL_SAMPLES = 256
+
+
+def paper_sensitivity(scenario: Scenario):
+    """Sobol' indices of the outputs of :mod:`softfall.study_outputs` over
+    :data:`SOBOL_INPUTS` around `scenario` (a :class:`softfall.sensitivity.Sensitivity`)."""
+    from .sensitivity import run_sensitivity
+    from .study import Marginal
+    from .study import Study as SensitivityStudy
+    from .study_outputs import engine_evaluator
+
+    marginals = [Marginal.uniform(name, *bounds) for name, bounds in SOBOL_INPUTS.items()]
+    options = {"second_order": False, "levels": 4, "max_interval": 0.1, "resamples": 100}
+    return run_sensitivity(SensitivityStudy(scenario, marginals, "sobol", SOBOL_SAMPLES, 0,
+                                            options=options), engine_evaluator(scenario))
+
+
 # --- the study -------------------------------------------------------------------------------
 
 
@@ -52,6 +77,7 @@ class Study:
     by_law: dict
     by_memory: dict
     log: WarningLog
+    sobol: object = None  # softfall.sensitivity.Sensitivity of the paper case
 
 
 def run_study(scenario, heights, gravities, advance) -> Study:
@@ -70,7 +96,10 @@ def run_study(scenario, heights, gravities, advance) -> Study:
     advance("force laws and memories")
     grid = claims_over_grid(scenario, heights, gravities, log,
                             lambda: advance("sensitivity grid"))
-    return Study(scenario, runs, check_claims(scenario, runs), grid, by_law, by_memory, log)
+    sobol = paper_sensitivity(scenario)
+    advance("sensitivity indices")
+    return Study(scenario, runs, check_claims(scenario, runs), grid, by_law, by_memory, log,
+                 sobol)
 
 
 def draw_figures(study: Study) -> dict:
@@ -117,6 +146,8 @@ def draw_figures(study: Study) -> dict:
     figures["beyond_sensitivity"] = plots.sensitivity_heatmap(
         study.grid, "sinkage difference [-]",
         "Largest difference of max sinkage, changing vs constant soil")
+    figures["beyond_sobol_indices"] = (indices_figure(study.sobol.indices, "sobol"),
+                                       study.sobol.indices)
     return dict(sorted(figures.items()))
 
 
@@ -155,7 +186,7 @@ def build_report(scenario_path, out_dir, *, force=False, heights=GRID_HEIGHTS,
             "constant with changing soil; give 'density-law' or 'reece'")
     if before_run:
         before_run()
-    total = 2 + len(heights) * len(gravities) + 3
+    total = 2 + len(heights) * len(gravities) + 4
     done = [0]
 
     def advance(what=""):

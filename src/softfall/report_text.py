@@ -336,6 +336,39 @@ def _beyond_sections(study) -> list[Section]:
     ]
 
 
+def _sobol_section(study) -> Section:
+    """Which inputs drive each output of the paper's changing-soil case: Sobol' indices."""
+    result = study.sobol
+    indices = result.indices
+    wide = result.indices[result.indices["index"].isin(["S1", "ST"])]["confidence"].max()
+    ranges = ", ".join(f"{m.name} {m.low:g}-{m.high:g}" for m in result.study.marginals)
+    total = indices[indices["index"] == "ST"]
+    lines = []
+    for output, rows in total.groupby("output", sort=False):
+        top = rows.sort_values("value", ascending=False).iloc[0]
+        lines.append(f"{output}: {top['input']} (ST {top['value']:.2f} +- "
+                     f"{top['confidence']:.2f})")
+    compaction = total[total["input"].isin(["multipass_k2", "multipass_k3"])]
+    table = indices.pivot_table(index=["output", "input"], columns="index",
+                                values=["value", "confidence"], sort=False)
+    table.columns = [f"{index} {'' if kind == 'value' else '+-'}".strip()
+                     for kind, index in table.columns]
+    table = table.reset_index()[["output", "input", "S1", "S1 +-", "ST", "ST +-"]]
+    return Section(
+        "Beyond the paper: which parameters matter",
+        f"The paper's question in general form: Sobol' indices (SALib, Saltelli sampling, N = "
+        f"{result.study.samples}, {len(result.cases)} cases of the changing soil) of each "
+        f"output over uniform inputs ({ranges}, SI). S1 is the share of an output's variance "
+        "an input explains alone, ST with its interactions. The input with the largest total "
+        "index, per output: " + "; ".join(lines) + ". The compaction coefficients k2, k3 "
+        f"reach a total index of at most {compaction['value'].max():.2f}. Intervals are 95 % "
+        f"bootstrap, up to +-{wide:.2f} at this small N; `softfall sensitivity` runs larger "
+        "studies (see examples/sensitivity.toml).",
+        figures=[Image("beyond_sobol_indices", "First-order and total Sobol' indices with "
+                                               "their 95 % intervals, per output")],
+        tables=[Table("Sobol' indices of the paper case", table)], warnings=result.notes)
+
+
 def sections_of(study, checks) -> tuple[list[Section], dict]:
     """The report's sections, and the tables to write as CSV (file stem -> DataFrame)."""
     scenario, runs = study.scenario, study.runs
@@ -364,8 +397,10 @@ def sections_of(study, checks) -> tuple[list[Section], dict]:
         _figures_section(study),
         _validation_section(study, checks),
         *_beyond_sections(study),
+        _sobol_section(study),
     ]
     csv = {"claims": claims_frame, "notes_on_the_paper": notes, "per_fall": per_fall,
-           "sensitivity": study.grid, **{k.replace(" ", "_").lower(): v for k, v in tables.items()},
+           "sensitivity": study.grid, "sobol_indices": study.sobol.indices,
+           **{k.replace(" ", "_").lower(): v for k, v in tables.items()},
            **{f"validation_{k}": v for k, v in checks.items() if k != "traces"}}
     return sections, csv

@@ -89,6 +89,12 @@ class Marginal:
     high: float
     text: str = ""
 
+    @classmethod
+    def uniform(cls, name: str, low: float, high: float) -> Marginal:
+        """Input `name` uniform on ``[low, high]`` (SI)."""
+        return cls(name, stats.uniform(low, high - low), low, high,
+                   f"{name}: uniform(low {low:g}, high {high:g})")
+
     def ppf(self, unit: np.ndarray) -> np.ndarray:
         """Values of the truncated distribution at the probabilities `unit` (in [0, 1])."""
         below, above = self.distribution.cdf(self.low), self.distribution.cdf(self.high)
