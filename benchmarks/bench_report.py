@@ -3,7 +3,9 @@
 Prints, measured here and now on the bundled paper scenario (after the fast engine is loaded):
 the study's simulations (the paper cases, force laws, memories and the 3 x 3 sensitivity grid),
 the validation (both engines, closed forms, Chrono SCM, 18 runs), drawing the figures, and
-rendering each figure to PNG and SVG; then the whole ``build_report`` (best of 3).
+rendering each figure to PNG and SVG; then the whole ``build_report`` (best of 3), and, timed
+in turns with it, the part of it that is the section of Sobol' indices (its study, its figure
+drawn and rendered).
 
 Run: ``python benchmarks/bench_report.py`` (about a minute).
 """
@@ -19,6 +21,7 @@ from softfall.report import (
     GRID_HEIGHTS,
     build_report,
     draw_figures,
+    paper_sensitivity,
     png_bytes,
     run_study,
     svg_bytes,
@@ -50,11 +53,23 @@ def main():
     png = sum(timed(lambda f=f: png_bytes(f))[1] for f, _ in figures.values())
     svg = sum(timed(lambda f=f: svg_bytes(f))[1] for f, _ in figures.values())
     print(f"rendering: PNG {png:.2f} s, SVG {svg:.2f} s")
-    runs = []
+    runs, sobol = [], []
     for _ in range(3):
         with tempfile.TemporaryDirectory() as folder:
             runs.append(timed(lambda folder=folder: build_report(SCENARIO, folder))[1])
+        sobol.append(timed(lambda: sobol_section(scenario))[1])
     print(f"build_report: best {min(runs):.2f} s of {', '.join(f'{r:.2f}' for r in runs)}")
+    print(f"of which the Sobol' section: best {min(sobol):.2f} s of "
+          f"{', '.join(f'{r:.2f}' for r in sobol)} ({min(sobol) / min(runs):.0%})")
+
+
+def sobol_section(scenario):
+    """The Sobol' section's work: its study, its figure drawn and rendered (PNG, SVG)."""
+    from softfall.study_plots import indices_figure
+
+    figure = indices_figure(paper_sensitivity(scenario).indices, "sobol")
+    png_bytes(figure)
+    svg_bytes(figure)
 
 
 if __name__ == "__main__":
