@@ -65,9 +65,9 @@ def main():
 
 def sobol_section(scenario):
     """The Sobol' section's work: its study, its figure drawn and rendered (PNG, SVG)."""
-    from softfall.study_plots import indices_figure
+    from softfall.study_plots import total_index_map
 
-    figure = indices_figure(paper_sensitivity(scenario).indices, "sobol")
+    figure = total_index_map(paper_sensitivity(scenario).indices)
     png_bytes(figure)
     svg_bytes(figure)
 

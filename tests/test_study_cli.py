@@ -196,3 +196,33 @@ def test_a_bad_spec_is_one_line_exit_2_and_writes_nothing(tmp_path, case):
     assert len(lines) == 1 and lines[0].startswith("error: "), done.stderr
     assert expected in lines[0], lines[0]
     assert not (tmp_path / "out").exists()
+
+
+def test_a_stopped_sensitivity_study_resumes_to_the_same_indices(tmp_path):
+    from softfall.sensitivity import study_cases
+    from softfall.study import read_study
+    from softfall.study_outputs import engine_evaluator
+
+    spec = tmp_path / "spec.toml"
+    spec.write_text(SPEC)
+    whole = invoke("sensitivity", spec, "--out", tmp_path / "whole", "--chunk-cases", "16")
+    assert whole.exit_code == 0, whole.output
+    # The same study stopped (Ctrl-C) after its first chunks, as the command runs it
+    study = read_study(spec, "sensitivity")
+    seen = []
+
+    def stop_after_two_chunks(done):
+        seen.append(done)
+        if done >= 32:
+            raise KeyboardInterrupt
+
+    evaluate = engine_evaluator(study.base, store=tmp_path / "stopped" / "samples.zarr",
+                                chunk_cases=16, progress=stop_after_two_chunks)
+    with pytest.raises(KeyboardInterrupt):
+        evaluate(study_cases(study)[1])
+    resumed = invoke("sensitivity", spec, "--out", tmp_path / "stopped", "--chunk-cases", "16",
+                     "--resume")
+    assert resumed.exit_code == 0, resumed.output
+    for name in ("indices.csv", "convergence.csv", "summary.csv"):
+        assert ((tmp_path / "stopped" / name).read_bytes()
+                == (tmp_path / "whole" / name).read_bytes()), name

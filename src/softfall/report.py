@@ -26,7 +26,7 @@ from .page import render_html, render_markdown
 from .report_text import FIGURE_6_SPAN, density_warnings, extrapolated_falls, sections_of
 from .scenario import Scenario, load_scenario
 from .soils import builtin_soils
-from .study_plots import indices_figure
+from .study_plots import total_index_map
 
 #: Drop heights [m] and gravities [m/s^2] of the sensitivity grid.
 GRID_HEIGHTS = (0.05, 0.15, 0.3)
@@ -146,7 +146,7 @@ def draw_figures(study: Study) -> dict:
     figures["beyond_sensitivity"] = plots.sensitivity_heatmap(
         study.grid, "sinkage difference [-]",
         "Largest difference of max sinkage, changing vs constant soil")
-    figures["beyond_sobol_indices"] = (indices_figure(study.sobol.indices, "sobol"),
+    figures["beyond_sobol_indices"] = (total_index_map(study.sobol.indices),
                                        study.sobol.indices)
     return dict(sorted(figures.items()))
 

@@ -364,8 +364,8 @@ def _sobol_section(study) -> Section:
         f"reach a total index of at most {compaction['value'].max():.2f}. Intervals are 95 % "
         f"bootstrap, up to +-{wide:.2f} at this small N; `softfall sensitivity` runs larger "
         "studies (see examples/sensitivity.toml).",
-        figures=[Image("beyond_sobol_indices", "First-order and total Sobol' indices with "
-                                               "their 95 % intervals, per output")],
+        figures=[Image("beyond_sobol_indices", "Total Sobol' index of each input, per output, "
+                                               "with its 95 % interval")],
         tables=[Table("Sobol' indices of the paper case", table)], warnings=result.notes)
 
 

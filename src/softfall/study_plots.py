@@ -64,6 +64,33 @@ def indices_figure(indices: pd.DataFrame, method: str) -> Figure:
     return figure
 
 
+def total_index_map(indices: pd.DataFrame) -> Figure:
+    """One panel: the total Sobol' index of each input (columns) for each output (rows), its
+    value and 95 % interval written in the cell."""
+    from matplotlib.figure import Figure
+
+    total = indices[indices["index"] == "ST"]
+    value = total.pivot(index="output", columns="input", values="value")
+    value = value.reindex(index=list(dict.fromkeys(total["output"])),
+                          columns=list(dict.fromkeys(total["input"])))
+    confidence = total.pivot(index="output", columns="input", values="confidence").reindex(
+        index=value.index, columns=value.columns)
+    figure = Figure(figsize=(1.3 * len(value.columns) + 3, 0.6 * len(value) + 1.6),
+                    layout="constrained")
+    axis = figure.subplots()
+    image = axis.imshow(value.clip(0, 1).to_numpy(), vmin=0, vmax=1, cmap="Blues",
+                        aspect="auto")
+    for (row, column), number in np.ndenumerate(value.to_numpy()):
+        axis.text(column, row, f"{number:.2f}\n+-{confidence.iat[row, column]:.2f}",
+                  ha="center", va="center", fontsize=7,
+                  color="w" if number > 0.6 else "k")
+    axis.set_xticks(range(len(value.columns)), value.columns, rotation=30, ha="right")
+    axis.set_yticks(range(len(value)), value.index)
+    figure.colorbar(image, ax=axis, label="total index ST [-]")
+    axis.set_title("total Sobol' index of each input, per output (95 % interval)", fontsize=9)
+    return figure
+
+
 def top_inputs(indices: pd.DataFrame, output: str, method: str) -> list[str]:
     """The inputs with the largest total index (Sobol') or mu_star (Morris) of an output."""
     index = "ST" if method == "sobol" else "mu_star"
