@@ -332,7 +332,7 @@ CASES = {
     "fit cohesion text": (fit_with(csv_rows(TWO_PLATES), "--cohesion", "much"), "'--cohesion'"),
     "fit outputs exist": ((["fit", "{tmp}/data.csv", "--out", "{tmp}/fit"],
                            {"data.csv": csv_rows(TWO_PLATES), "fit/soil.toml": "mine"}),
-                          "fit.png, summary.csv missing"),
+                          "fit.png, summary.csv, soil-covariance.csv missing"),
     # --- synth-bevameter -----------------------------------------------------------------------
     "synth size zero": (synth("--sizes", "0,0.2"), "--sizes = 0.0: must be > 0"),
     "synth size negative": (synth("--sizes", "-0.1"), "--sizes = -0.1"),

@@ -46,7 +46,7 @@ def test_report_loads_offline_without_errors_and_every_image_decodes(browser, bu
     images = page.evaluate("""() => Promise.all([...document.images].map(
         image => image.decode().then(() => [image.naturalWidth, image.naturalHeight],
                                      () => [0, 0])))""")
-    assert len(images) == 19
+    assert len(images) == 20
     assert all(width >= 600 and height >= 300 for width, height in images), images
     anchors = page.evaluate("() => [...document.querySelectorAll('nav a')].map("
                             "a => document.getElementById(a.hash.slice(1)) !== null)")

@@ -119,3 +119,40 @@ def test_an_input_the_outputs_ignore_gets_no_index(dry_sand):
         assert len(ignored) and (ignored["value"].abs() <= ignored["confidence"] + 1e-12).all()
         drop = main[(main["input"] == "drop_height") & (main["output"] == "force_max_first")]
         assert (drop["value"] > drop["confidence"]).all(), method
+
+
+@pytest.mark.parametrize("memory", ["reset", "plastic", "wong"])
+def test_outputs_of_a_case_agree_with_its_time_series(dry_sand, memory):
+    # The reduced outputs come from the per-fall table; the time series and energy audit of the
+    # same run (the engine's samples, a second record) must give them too: the wheel's deepest
+    # position in its last fall (rut_depth_last, whichever surface the memory counts sinkage
+    # from), the deepest sinkage of fall 1 and its largest force, the soil's work at the end.
+    # Tolerances: the samples are the engine's own points (at the recorded extremes to rounding);
+    # 1e-9 m and relative 1e-6 (the largest force is located to within the solver's tolerance).
+    import warnings
+    from dataclasses import replace
+
+    from softfall import simulate
+    from softfall.batch import simulate_many
+    from softfall.study_outputs import reduce_outputs
+
+    scenario = replace(dry_sand, options=replace(dry_sand.options, memory=memory),
+                       soil=replace(dry_sand.soil, wong_k0=4e6, wong_kuA=1.5e8),
+                       run=replace(dry_sand.run, max_falls=200, t_end=30.0))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = simulate(scenario)
+    assert result.termination == "rest"
+    series = result.timeseries
+    cases = pd.DataFrame({"drop_height": [scenario.drop_height]})
+    batch = reduce_outputs(simulate_many(scenario, cases)).isel(case=0)
+    fall_1 = series[series["fall"] == 1]
+    last = series[series["fall"] == series["fall"].max()]
+    assert float(batch["rut_depth_last"]) == pytest.approx(last["z_us [m]"].max(), abs=1e-9)
+    assert float(batch["sinkage_max_first"]) == pytest.approx(fall_1["sinkage [m]"].max(),
+                                                             rel=1e-6)
+    assert float(batch["force_max_first"]) == pytest.approx(fall_1["soil_force [N]"].max(),
+                                                           rel=1e-6)
+    assert float(batch["work_soil_total"]) == pytest.approx(
+        result.energy["soil_work [J]"].iloc[-1], rel=1e-9)
+    assert int(batch["falls"]) == len(result.falls)

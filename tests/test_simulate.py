@@ -103,7 +103,8 @@ def test_rest_sinkage_approaches_static_sinkage_from_above_when_loaded_slowly(si
     assert 0 <= excess < 0.08
 
 
-SCENARIOS = sorted(p for p in EXAMPLES.glob("*.toml") if p.name != "sweep.toml")
+SPECS = ("sweep.toml", "sensitivity.toml", "uq.toml")  # specs of many cases, not scenarios
+SCENARIOS = sorted(p for p in EXAMPLES.glob("*.toml") if p.name not in SPECS)
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)

@@ -34,6 +34,7 @@ runs the same samples once per value of one choice (``force_law``, ``memory``,
 
 from __future__ import annotations
 
+import io
 import math
 import os
 from dataclasses import dataclass, field
@@ -114,7 +115,6 @@ class Study:
     correlation: np.ndarray | None = None
     variants: dict = field(default_factory=dict)
     options: dict = field(default_factory=dict)
-    text: str = ""
 
     @property
     def names(self) -> list[str]:
@@ -151,12 +151,14 @@ def _number(where: str, value, rule: Rule = FINITE) -> float:
     return rule.check(where, value)
 
 
-def _bounds(where: str, name: str, given: dict, distribution, unit_text: str) -> tuple:
-    """The sampled range: the rule's, narrowed by ``low``/``high`` where given."""
+def _bounds(where: str, name: str, given: dict, distribution, si_unit: str,
+            shown: dict | None = None) -> tuple:
+    """The sampled range: the rule's, narrowed by ``low``/``high`` (SI) where given (`shown`:
+    as the user gave them)."""
     rule = RULES[name]
     for key in OPTIONAL_BOUNDS:
         if key in given:
-            rule.check_si(f"{where}.{key}", given[key], given[key], unit_text)
+            rule.check_si(f"{where}.{key}", (shown or given)[key], given[key], si_unit)
     low, high = given.get("low", rule.low), given.get("high", rule.high)
     if low >= high:
         raise SoftfallInputError(f"{where}: low = {low:g} is not below high = {high:g}")
@@ -226,7 +228,7 @@ def read_marginal(key: str, spec) -> Marginal:
                                  "vary; put it in the scenario instead")
     distribution = _distribution(kind, values)
     low, high = _bounds(where, name, {k: values[k] for k in OPTIONAL_BOUNDS if k in values},
-                        distribution, si_unit)
+                        distribution, si_unit, spec)
     shown = ", ".join(f"{k} {spec[k]!r}" for k in needed)
     return Marginal(name, distribution, low, high, f"{key}: {kind}({shown})")
 
@@ -267,7 +269,7 @@ def fitted_soil(spec, spec_folder: Path) -> tuple[list[Marginal], np.ndarray]:
     path = (spec_folder / spec["fit"]).parent / COVARIANCE_FILE
     text = read_text(path, "soil.fit covariance")
     try:
-        table = pd.read_csv(pd.io.common.StringIO(text), index_col="parameter")
+        table = pd.read_csv(io.StringIO(text), index_col="parameter")
         names = list(table.index)
         covariance = table[names].to_numpy(dtype=float)
         means = table["value"].to_numpy(dtype=float)
@@ -314,7 +316,6 @@ def read_study(path: str | os.PathLike, command: str) -> Study:
     """Read and check a study spec for `command` (``"sensitivity"`` or ``"uq"``)."""
     path = Path(path)
     where = f"{command} spec"
-    text = read_text(path, where)
     spec = read_toml(path, where)
     known = {"scenario", "method", "samples", "seed", "inputs", "variants", *OPTIONS[command]}
     known |= {"correlation", "soil"} if command == "uq" else set()
@@ -373,7 +374,7 @@ def read_study(path: str | os.PathLike, command: str) -> Study:
         raise SoftfallInputError(f"{where}: second_order = {options['second_order']!r}: must "
                                  "be true or false")
     variants = _variants(spec["variants"]) if "variants" in spec else {}
-    study = Study(base, marginals, method, samples, seed, correlation, variants, options, text)
+    study = Study(base, marginals, method, samples, seed, correlation, variants, options)
     if command == "uq":
         from .uq import check_uq_options
 

@@ -17,12 +17,12 @@ The outputs (:data:`OUTPUTS`, SI units):
     of lifting out, and its indices are those of the 0/1 indicator, i.e. of the variance of
     that probability over the inputs;
 ``rut_depth_last`` [m]
-    the depth below the original surface where the wheel ends: the rut it left at its last
-    lift-off (``rut_depth`` of the last fall) or, where it ended in the soil (at rest, or at
-    ``t_end`` in contact), the deepest point of its last fall: where that fall touched down
-    (the rut of the fall before, 0 for fall 1) plus the sinkage from touch-down to the deepest
-    point (``sinkage_max - sinkage_touch``, which holds whichever surface the memory counts
-    sinkage from);
+    the depth below the original surface of the wheel's deepest point in its last fall, the
+    bottom of the rut it leaves: where that fall touched down (the rut of the fall before, 0
+    for fall 1) plus its sinkage from touch-down to the deepest point (``sinkage_max -
+    sinkage_touch``, which holds whichever surface the memory counts sinkage from). Under the
+    ``wong`` memory the soil then springs back elastically from it (Eq. 7), by at most
+    ``p_A / k_A``;
 ``work_soil_total`` [J]
     the work of the soil force summed over every fall (energy the soil took).
 
@@ -48,7 +48,8 @@ OUTPUTS = {
     "force_max_first": ("N", "largest soil force of fall 1"),
     "falls": ("1", "number of falls recorded (falls to rest where the run ended at rest)"),
     "lifted_out": ("1", "1 where the wheel lifted out of the soil after fall 1, else 0"),
-    "rut_depth_last": ("m", "depth below the original surface where the wheel ends"),
+    "rut_depth_last": ("m", "depth below the original surface of the deepest point of the "
+                          "last fall"),
     "work_soil_total": ("J", "work of the soil force over every fall"),
 }
 
@@ -79,7 +80,7 @@ def reduce_outputs(dataset: xr.Dataset) -> xr.Dataset:
         "force_max_first": first["force_max"],
         "falls": falls.astype(float),
         "lifted_out": np.isfinite(first["liftoff_time"]).astype(float),
-        "rut_depth_last": last["rut_depth"].fillna(deepest),
+        "rut_depth_last": deepest,
         "work_soil_total": dataset["work_soil"].sum("fall", skipna=True),
     }
     kept = {}
