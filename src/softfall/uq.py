@@ -89,7 +89,7 @@ def statistics(study: Study, outputs: pd.DataFrame, variants: pd.Series) -> pd.D
         for output in outputs.columns:
             values = chosen[output].to_numpy(dtype=float)
             finite = values[np.isfinite(values)]
-            row = {"output": output, "variant": variant, "unit": OUTPUTS[output][0],
+            row = {"output": output, "variant": variant, "unit": OUTPUTS[output][0],  # SI
                    "cases": len(finite), "mean": finite.mean(), "sd": finite.std(ddof=1)}
             row |= {f"p{p:g}": np.percentile(finite, p) for p in study.options["percentiles"]}
             rows.append(row)
