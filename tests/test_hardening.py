@@ -131,10 +131,22 @@ LONG_SWEEP = ('scenario = "paper.toml"\n[axes]\n'
               "suspension_damping = { start = 0.0, stop = 400.0, num = 500 }\n")
 
 
-@pytest.mark.parametrize("command, wait", [("sweep", 6.0), ("paper", 4.0)])
+def _started(out, command, wait):
+    """Wait until `command` computes: the paper report `wait` seconds; a sweep until its store
+    is laid out (its cases then stream into it), and `wait` seconds more."""
+    if command == "sweep":
+        deadline = time.monotonic() + 120
+        while not (out / "sweep.zarr" / "chunk_complete").exists():
+            assert time.monotonic() < deadline, "the sweep's store never appeared"
+            time.sleep(0.05)
+    time.sleep(wait)
+
+
+@pytest.mark.parametrize("command, wait", [("sweep", 2.0), ("paper", 4.0)])
 def test_ctrl_c_stops_a_long_command_within_seconds_and_leaves_nothing(tmp_path, command, wait):
     """SIGINT a sweep of 500,000 cases (tens of seconds) or the paper report (about ten) while
-    it computes: it exits 130 with one line, quickly, with no output and no temporary file.
+    it computes: it exits 130 with one line, quickly, with no output and no temporary file;
+    the sweep keeps only its store of the cases done, and says how to continue it.
     (The time is printed, not asserted tightly: the machine is shared; the bound says it did
     not finish the remaining work.)"""
     (tmp_path / "paper.toml").write_text(PAPER)
@@ -143,7 +155,7 @@ def test_ctrl_c_stops_a_long_command_within_seconds_and_leaves_nothing(tmp_path,
     arguments = {"sweep": ["sweep", str(tmp_path / "spec.toml")], "paper": ["paper"]}[command]
     process = subprocess.Popen([sys.executable, "-m", "softfall", *arguments, "--out", str(out)],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(wait)
+    _started(out, command, wait)
     assert process.poll() is None, "the command ended before it could be interrupted"
     sent = time.monotonic()
     process.send_signal(signal.SIGINT)
@@ -151,9 +163,13 @@ def test_ctrl_c_stops_a_long_command_within_seconds_and_leaves_nothing(tmp_path,
     stopped = time.monotonic() - sent
     print(f"{command} stopped {stopped:.2f} s after SIGINT")
     assert process.returncode == 130, stderr
-    assert stderr.splitlines() == ["interrupted: stopped; no output was written"], stderr
+    said = {"sweep": f"interrupted: stopped; {out / 'sweep.zarr'} keeps the cases done: run the "
+                     "same command with --resume to continue",
+            "paper": "interrupted: stopped; no output was written"}[command]
+    assert stderr.splitlines() == [said], stderr
     assert stopped < 10.0
-    assert not out.exists() or not any(out.rglob("*"))
+    kept = {path.relative_to(out).parts[0] for path in out.rglob("*")} if out.exists() else set()
+    assert kept == ({"sweep.zarr"} if command == "sweep" else set())
     assert not list(tmp_path.rglob("*.partial"))
 
 

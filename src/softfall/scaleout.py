@@ -34,6 +34,8 @@ import itertools
 import os
 import re
 import shutil
+import signal
+import threading
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -226,6 +228,24 @@ def _create_store(store: Path, study: _Study, sample: xr.Dataset) -> None:
                      zarr_format=2)
 
 
+@contextlib.contextmanager
+def interrupts_held() -> Iterator[None]:
+    """Hold a Ctrl-C (SIGINT) that comes during the block until its end, where it is raised
+    (KeyboardInterrupt): a write to the store is never cut halfway by it. (Only in the main
+    thread, where Python handles signals.)"""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught = []
+    previous = signal.signal(signal.SIGINT, lambda number, frame: caught.append(frame))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if caught and callable(previous):
+        previous(signal.SIGINT, caught[0])
+
+
 def _open_store(store: Path, study: _Study, resume: bool, keep_chunks: bool):
     """(zarr group, study, chunks to run) of `store`: a new one for `study`, or with `resume`
     an existing one, checked to hold the same study (with `keep_chunks`, in the store's chunk
@@ -365,21 +385,24 @@ def run_study(base: Scenario, cases: pd.DataFrame, *, scheduler: str = "threads"
         group, todo = None, np.arange(study.chunks)
         if store is not None:
             store = check_store(store, force=overwrite, resume=resume)
-            group, study, todo = _open_store(store, study, resume, chunk_cases is None)
+            with interrupts_held():
+                group, study, todo = _open_store(store, study, resume, chunk_cases is None)
         done = len(rows) - sum(study.size(chunk) for chunk in todo)
         if progress:
             progress(done)
         finished = _on_threads(study, todo) if client is None else _on_dask(client, study, todo)
         for chunk, result in finished:
             if group is not None:
-                _write_chunk(group, study, chunk, result)
+                with interrupts_held():
+                    _write_chunk(group, study, chunk, result)
             else:
                 results[chunk] = result
             done += study.size(chunk)
             if progress:
                 progress(done)
     if store is not None:
-        return xr.open_zarr(store, consolidated=True).drop_vars(RECORD)
+        with interrupts_held():
+            return xr.open_zarr(store, consolidated=True).drop_vars(RECORD)
     whole = xr.concat([results[chunk] for chunk in sorted(results)], dim="case",
                       data_vars="minimal", coords="minimal", compat="override", join="override")
     return whole.drop_vars([n for n in whole.coords if str(n).startswith("input_")]

@@ -324,11 +324,13 @@ def run_sweep(plan: SweepPlan, progress: Callable[[int], object] | None = None,
     (NetCDF, see :func:`grid_dataset`) and, with a plot, ``heatmap.png``, as one set
     (:func:`softfall.outputs.write_set`). Returns the dataset. `progress`, if given, is called
     with the number of cases done."""
-    from .scaleout import run_study
+    from .scaleout import interrupts_held, run_study
 
     flat = run_study(plan.sweep.base, plan.cases, scheduler=scheduler, store=plan.store,
                      resume=plan.resume, overwrite=plan.force, chunk_cases=chunk_cases,
-                     progress=progress).load()
+                     progress=progress)
+    with interrupts_held():
+        flat = flat.load()
     for variable in flat.variables.values():
         variable.encoding = {}  # the store's (chunks, compressor) are not NetCDF's
     flat.attrs = {}
