@@ -8,7 +8,8 @@ fall (as a sensitivity or uq study keeps). Each part prints its numbers; the las
 scaling estimate built from them. The machine's other load is not controlled: run it when the
 machine is quiet, and read the threads/cluster ratio rather than the absolute times.
 
-Run: ``python benchmarks/bench_scaleout.py [cases]`` (about ten minutes for 1e6 on 2 cores).
+Run: ``python benchmarks/bench_scaleout.py [cases]`` (about a quarter of an hour for 1e6 on 2
+cores: the study runs twice on each, in turns).
 """
 
 import sys
@@ -121,7 +122,13 @@ def write_rate(base, folder, chunk_cases):
     return rates
 
 
-def main(count: int = 1_000_000) -> None:
+def _timed(work) -> float:
+    start = time.perf_counter()
+    work()
+    return time.perf_counter() - start
+
+
+def main(count: int = 1_000_000, rounds: int = 2) -> None:
     base = softfall.load_scenario(EXAMPLES / "paper.toml")
     load_engine()
     chunk = scaleout.chunk_size_of(count)
@@ -137,22 +144,35 @@ def main(count: int = 1_000_000) -> None:
 
     with tempfile.TemporaryDirectory() as name:
         folder = Path(name)
-        threads, by_threads = timed_study(base, cases, "threads", folder)
-        print(f"threads:  {threads:7.1f} s  {count / threads:9,.0f} cases/s")
-        cluster, by_cluster = timed_study(base, cases, "local:2", folder)
-        print(f"local:2:  {cluster:7.1f} s  {count / cluster:9,.0f} cases/s  "
-              f"(cluster/threads time: {cluster / threads:.3f}, start included)")
-        same = all(np.array_equal(by_threads[v], by_cluster[v], equal_nan=True)
-                   for v in by_threads.data_vars)
-        print(f"threads and local:2 results identical: {same}")
-
+        times = {"threads": [], "local:2": []}
+        for _ in range(rounds):  # in turns: the shared machine's load changes over minutes
+            for scheduler, seconds in times.items():
+                took, result = timed_study(base, cases, scheduler, folder)
+                seconds.append(took)
+                print(f"{scheduler:8s}: {took:7.1f} s  {count / took:9,.0f} cases/s"
+                      + ("  (cluster start included)" if scheduler != "threads" else ""))
+                if scheduler == "threads":
+                    by_threads = result.load()
+                else:
+                    same = all(np.array_equal(by_threads[v], result[v], equal_nan=True)
+                               for v in by_threads.data_vars)
+                    print(f"  the same numbers as the threads': {same}")
+        threads, cluster = min(times["threads"]), min(times["local:2"])
+        print(f"best of {rounds}: cluster/threads time {cluster / threads:.3f}; by round: "
+              + ", ".join(f"{c / t:.3f}" for t, c in zip(times["threads"], times["local:2"],
+                                                         strict=True)))
+        fixed = min(_timed(lambda: scaleout.run_chunk(
+            case_matrix(base, cases[:1]), cases[:1], 0, 8, first_fall)) for _ in range(5))
+        print(f"a chunk's fixed cost on its worker (one case: rows, dataset, reduction): "
+              f"{fixed * 1e3:.1f} ms")
         small, sample = max(100, chunk // 20), cases.iloc[:4 * chunk]
         fine, coarse = chunk_overhead(base, sample, folder, small, chunk)
         extra = len(sample) // small - len(sample) // chunk
         print(f"running LocalCluster of 2 (by address), {len(sample):,} cases in chunks of "
               f"{small:,} vs {chunk:,} (best of 2): {fine:.2f} s vs {coarse:.2f} s: "
               f"{(fine - coarse) / extra * 2 * 1e3:.1f} ms a chunk of overhead (a worker's time; "
-              "scheduling, transfer, reduction and the driver's write included)")
+              "scheduling, transfer, reduction and the driver's write included; at this size "
+              "the machine's noise can exceed it)")
 
         rates = write_rate(base, folder, chunk)
         for what, (seconds, size) in rates.items():
@@ -166,10 +186,11 @@ def main(count: int = 1_000_000) -> None:
     chunks = -(-100_000_000 // chunk)
     print(f"\nscaling estimate for 1e8 cases ({chunks:,} chunks of {chunk:,}): a chunk costs "
           f"{per_chunk:.2f} s of one core ({per_case * 1e6:.0f} us a case, measured above) plus "
-          f"{overhead * 1e3:.1f} ms of scheduling; the driver writes a reduced chunk in "
-          f"{write * 1e3:.0f} ms, so it keeps up with up to {per_chunk / write:.0f} workers.")
+          f"{(overhead + fixed) * 1e3:.1f} ms (scheduling and the chunk's fixed cost); the "
+          f"driver writes a reduced chunk in {write * 1e3:.0f} ms, so it keeps up with up to "
+          f"{per_chunk / write:.0f} workers.")
     for workers in (2, 16, 64, 256):
-        compute = chunks * (per_chunk + overhead) / workers
+        compute = chunks * (per_chunk + overhead + fixed) / workers
         hours = max(compute, chunks * write) / 3600
         print(f"  {workers:4d} workers: {hours:6.2f} h"
               + ("  (bound by the driver's writes)" if chunks * write > compute else ""))

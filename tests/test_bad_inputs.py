@@ -49,6 +49,12 @@ def sweep_with(body, scenario_text=PAPER):
 GRID = 'scenario = "paper.toml"\n[axes]\ndrop_height = { values = [0.1, 0.2] }\n'
 
 
+def sweep_on(*options, files=None):
+    """A good sweep with command-line `options` and further `files` laid out."""
+    arguments, laid = sweep_with(GRID)
+    return [*arguments, *options], {**laid, **(files or {})}
+
+
 def fit_with(text, *options):
     return (["fit", "{tmp}/data.csv", "--out", "{tmp}/fit", *options], {"data.csv": text})
 
@@ -256,6 +262,23 @@ CASES = {
     "sweep unknown axis": (sweep_with(GRID + "mass = { values = [1.0] }\n"),
                            "axes.mass: unknown axis"),
     "sweep axis not a table": (sweep_with(GRID + "n = 5\n"), "axes.n = 5: must be a table"),
+    "sweep scheduler unknown": (sweep_on("--scheduler", "dask"),
+                                "Invalid value for '--scheduler': 'dask': must be threads, "
+                                "local:N (N worker processes) or tcp://HOST:PORT"),
+    "sweep scheduler local zero": (sweep_on("--scheduler", "local:0"),
+                                   "'local:0': must be threads, local:N"),
+    "sweep scheduler no port": (sweep_on("--scheduler", "tcp://localhost"),
+                                "'tcp://localhost': must be threads, local:N"),
+    "sweep scheduler unreachable": (sweep_on("--scheduler", "tcp://127.0.0.1:9"),
+                                    "--scheduler 'tcp://127.0.0.1:9': cannot reach the "
+                                    "scheduler"),
+    "sweep chunk-cases zero": (sweep_on("--chunk-cases", "0"),
+                               "Invalid value for '--chunk-cases': 0 is not in the range x>=1"),
+    "sweep store exists": (sweep_on(files={"out/sweep.zarr/.zgroup": '{"zarr_format": 2}'}),
+                           "sweep.zarr' exists; refusing to overwrite (use --resume to "
+                           "continue it, or --force to start over)"),
+    "sweep store not zarr": (sweep_on("--force", files={"out/sweep.zarr/notes.txt": "mine"}),
+                             "is a folder but not a Zarr store; refusing to touch it"),
     "sweep values empty": (sweep_with(GRID + "n = { values = [] }\n"),
                            "axes.n.values = []: must be a non-empty list"),
     "sweep values text": (sweep_with(GRID + 'n = { values = ["a"] }\n'),

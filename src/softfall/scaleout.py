@@ -61,6 +61,9 @@ CHUNK_CASES = 20_000
 MIN_CHUNKS = 16
 #: The store's record of complete chunks (1: written whole).
 RECORD = "chunk_complete"
+#: What each attribute of a store's identity is, as an error names it.
+IDENTITY = {"softfall_study": "cases", "softfall_reduce": "reduction",
+            "softfall_chunk_cases": "chunk size", "softfall_cases": "number of cases"}
 #: How long to wait for a scheduler given by address [s].
 CONNECT_TIMEOUT = 5
 SCHEDULER_HELP = "threads, local:N (N worker processes) or tcp://HOST:PORT (a Dask scheduler)"
@@ -262,12 +265,14 @@ def _open_store(store: Path, study: _Study, resume: bool, keep_chunks: bool):
     if keep_chunks and isinstance(stored, int) and stored >= 1:
         study = dataclasses.replace(study, chunk_cases=stored)
     held = {key: group.attrs.get(key) for key in study.identity()}
-    differ = [key.removeprefix("softfall_") for key, value in study.identity().items()
-              if held[key] != value]
+    differ = [IDENTITY[key] for key, value in study.identity().items() if held[key] != value]
     if differ:
         raise SoftfallInputError(
-            f"--resume: store {str(store)!r} holds a different study ({', '.join(differ)} "
+            f"--resume: store {str(store)!r} holds a different study (its {', '.join(differ)} "
             "differ); resume with the same cases, or start over with --force")
+    if RECORD not in group:
+        raise SoftfallInputError(f"--resume: store {str(store)!r} has no record of its chunks "
+                                 "(its layout was cut short?); start over with --force")
     for leftover in store.rglob("*.partial"):  # a killed write's temporary file
         leftover.unlink()
     return group, study, np.flatnonzero(np.asarray(group[RECORD][:]) == 0)
@@ -303,9 +308,10 @@ def _dask_client(scheduler: Scheduler) -> Iterator[object]:
 
     cluster = None
     if scheduler.kind == "local":
+        fast.load_engine()  # compiled here first if the cache is cold: the workers then load it
         cluster = LocalCluster(n_workers=scheduler.workers, threads_per_worker=1,
                                processes=True, dashboard_address=None,
-                               silence_logs=logging.ERROR)
+                               silence_logs=logging.ERROR, preload=[__name__])
         client = Client(cluster)
     else:
         try:
@@ -320,6 +326,13 @@ def _dask_client(scheduler: Scheduler) -> Iterator[object]:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def dask_setup(worker) -> None:
+    """Dask's preload hook, run as each worker process of a local cluster starts: a Ctrl-C at
+    the terminal reaches the workers too, but the driver handles it (it closes the cluster), so
+    the workers ignore it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _on_dask(client, study: _Study, todo) -> Iterator[tuple[int, xr.Dataset]]:
