@@ -34,6 +34,8 @@ import itertools
 import os
 import re
 import shutil
+import signal
+import threading
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -59,6 +61,9 @@ CHUNK_CASES = 20_000
 MIN_CHUNKS = 16
 #: The store's record of complete chunks (1: written whole).
 RECORD = "chunk_complete"
+#: What each attribute of a store's identity is, as an error names it.
+IDENTITY = {"softfall_study": "cases", "softfall_reduce": "reduction",
+            "softfall_chunk_cases": "chunk size", "softfall_cases": "number of cases"}
 #: How long to wait for a scheduler given by address [s].
 CONNECT_TIMEOUT = 5
 SCHEDULER_HELP = "threads, local:N (N worker processes) or tcp://HOST:PORT (a Dask scheduler)"
@@ -226,6 +231,24 @@ def _create_store(store: Path, study: _Study, sample: xr.Dataset) -> None:
                      zarr_format=2)
 
 
+@contextlib.contextmanager
+def interrupts_held() -> Iterator[None]:
+    """Hold a Ctrl-C (SIGINT) that comes during the block until its end, where it is raised
+    (KeyboardInterrupt): a write to the store is never cut halfway by it. (Only in the main
+    thread, where Python handles signals.)"""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught = []
+    previous = signal.signal(signal.SIGINT, lambda number, frame: caught.append(frame))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if caught and callable(previous):
+        previous(signal.SIGINT, caught[0])
+
+
 def _open_store(store: Path, study: _Study, resume: bool, keep_chunks: bool):
     """(zarr group, study, chunks to run) of `store`: a new one for `study`, or with `resume`
     an existing one, checked to hold the same study (with `keep_chunks`, in the store's chunk
@@ -242,12 +265,14 @@ def _open_store(store: Path, study: _Study, resume: bool, keep_chunks: bool):
     if keep_chunks and isinstance(stored, int) and stored >= 1:
         study = dataclasses.replace(study, chunk_cases=stored)
     held = {key: group.attrs.get(key) for key in study.identity()}
-    differ = [key.removeprefix("softfall_") for key, value in study.identity().items()
-              if held[key] != value]
+    differ = [IDENTITY[key] for key, value in study.identity().items() if held[key] != value]
     if differ:
         raise SoftfallInputError(
-            f"--resume: store {str(store)!r} holds a different study ({', '.join(differ)} "
+            f"--resume: store {str(store)!r} holds a different study (its {', '.join(differ)} "
             "differ); resume with the same cases, or start over with --force")
+    if RECORD not in group:
+        raise SoftfallInputError(f"--resume: store {str(store)!r} has no record of its chunks "
+                                 "(its layout was cut short?); start over with --force")
     for leftover in store.rglob("*.partial"):  # a killed write's temporary file
         leftover.unlink()
     return group, study, np.flatnonzero(np.asarray(group[RECORD][:]) == 0)
@@ -283,9 +308,10 @@ def _dask_client(scheduler: Scheduler) -> Iterator[object]:
 
     cluster = None
     if scheduler.kind == "local":
+        fast.load_engine()  # compiled here first if the cache is cold: the workers then load it
         cluster = LocalCluster(n_workers=scheduler.workers, threads_per_worker=1,
                                processes=True, dashboard_address=None,
-                               silence_logs=logging.ERROR)
+                               silence_logs=logging.ERROR, preload=[__name__])
         client = Client(cluster)
     else:
         try:
@@ -300,6 +326,13 @@ def _dask_client(scheduler: Scheduler) -> Iterator[object]:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def dask_setup(worker) -> None:
+    """Dask's preload hook, run as each worker process of a local cluster starts: a Ctrl-C at
+    the terminal reaches the workers too, but the driver handles it (it closes the cluster), so
+    the workers ignore it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _on_dask(client, study: _Study, todo) -> Iterator[tuple[int, xr.Dataset]]:
@@ -365,21 +398,24 @@ def run_study(base: Scenario, cases: pd.DataFrame, *, scheduler: str = "threads"
         group, todo = None, np.arange(study.chunks)
         if store is not None:
             store = check_store(store, force=overwrite, resume=resume)
-            group, study, todo = _open_store(store, study, resume, chunk_cases is None)
+            with interrupts_held():
+                group, study, todo = _open_store(store, study, resume, chunk_cases is None)
         done = len(rows) - sum(study.size(chunk) for chunk in todo)
         if progress:
             progress(done)
         finished = _on_threads(study, todo) if client is None else _on_dask(client, study, todo)
         for chunk, result in finished:
             if group is not None:
-                _write_chunk(group, study, chunk, result)
+                with interrupts_held():
+                    _write_chunk(group, study, chunk, result)
             else:
                 results[chunk] = result
             done += study.size(chunk)
             if progress:
                 progress(done)
     if store is not None:
-        return xr.open_zarr(store, consolidated=True).drop_vars(RECORD)
+        with interrupts_held():
+            return xr.open_zarr(store, consolidated=True).drop_vars(RECORD)
     whole = xr.concat([results[chunk] for chunk in sorted(results)], dim="case",
                       data_vars="minimal", coords="minimal", compat="override", join="override")
     return whole.drop_vars([n for n in whole.coords if str(n).startswith("input_")]
