@@ -8,10 +8,12 @@ fall (as a sensitivity or uq study keeps). Each part prints its numbers; the las
 scaling estimate built from them. The machine's other load is not controlled: run it when the
 machine is quiet, and read the threads/cluster ratio rather than the absolute times.
 
-Run: ``python benchmarks/bench_scaleout.py [cases]`` (about a quarter of an hour for 1e6 on 2
-cores: the study runs twice on each, in turns).
+Run: ``python benchmarks/bench_scaleout.py [cases [rounds]]`` (about ten minutes for 1e6 cases
+and one round on 2 cores); ``--cold``: instead, the workers' compile when
+numba's cache is cold for them.
 """
 
+import resource
 import sys
 import tempfile
 import time
@@ -76,13 +78,33 @@ def worker_start() -> tuple[float, float]:
     return started - start, loaded - started
 
 
+def cold_worker_start() -> float:
+    """Seconds for the 2 workers of a new LocalCluster to get the compiled engine when numba's
+    cache is cold for them (an empty NUMBA_CACHE_DIR: each compiles it, at the same time)."""
+    from distributed import Client, LocalCluster
+
+    with tempfile.TemporaryDirectory() as cache, \
+            LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None,
+                         env={"NUMBA_CACHE_DIR": cache}) as cluster, Client(cluster) as client:
+        start = time.perf_counter()
+        client.run(load_engine)
+        return time.perf_counter() - start
+
+
+def _cpu() -> float:
+    """CPU seconds of this process and of its ended children (a local cluster's workers)."""
+    return sum(resource.getrusage(who).ru_utime + resource.getrusage(who).ru_stime
+               for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
+
+
 def timed_study(base, cases, scheduler, folder, chunk_cases=None):
-    """(seconds, dataset) of a study into a new store in `folder`."""
-    start = time.perf_counter()
+    """(seconds, CPU seconds, dataset) of a study into a new store in `folder` (the CPU time
+    counts a local cluster's workers: they end with the study)."""
+    start, cpu = time.perf_counter(), _cpu()
     result = scaleout.run_study(base, cases, scheduler=scheduler, reduce=first_fall,
                                 store=folder / "study.zarr",
                                 chunk_cases=chunk_cases, overwrite=True)
-    return time.perf_counter() - start, result
+    return time.perf_counter() - start, _cpu() - cpu, result
 
 
 def chunk_overhead(base, cases, folder, small, large):
@@ -128,7 +150,7 @@ def _timed(work) -> float:
     return time.perf_counter() - start
 
 
-def main(count: int = 1_000_000, rounds: int = 2) -> None:
+def main(count: int = 1_000_000, rounds: int = 1) -> None:
     base = softfall.load_scenario(EXAMPLES / "paper.toml")
     load_engine()
     chunk = scaleout.chunk_size_of(count)
@@ -147,9 +169,10 @@ def main(count: int = 1_000_000, rounds: int = 2) -> None:
         times = {"threads": [], "local:2": []}
         for _ in range(rounds):  # in turns: the shared machine's load changes over minutes
             for scheduler, seconds in times.items():
-                took, result = timed_study(base, cases, scheduler, folder)
-                seconds.append(took)
-                print(f"{scheduler:8s}: {took:7.1f} s  {count / took:9,.0f} cases/s"
+                took, cpu, result = timed_study(base, cases, scheduler, folder)
+                seconds.append((took, cpu))
+                print(f"{scheduler:8s}: {took:7.1f} s  {count / took:9,.0f} cases/s; "
+                      f"{cpu:7.1f} CPU s, {cpu / count * 1e6:.0f} us a case"
                       + ("  (cluster start included)" if scheduler != "threads" else ""))
                 if scheduler == "threads":
                     by_threads = result.load()
@@ -157,10 +180,10 @@ def main(count: int = 1_000_000, rounds: int = 2) -> None:
                     same = all(np.array_equal(by_threads[v], result[v], equal_nan=True)
                                for v in by_threads.data_vars)
                     print(f"  the same numbers as the threads': {same}")
-        threads, cluster = min(times["threads"]), min(times["local:2"])
-        print(f"best of {rounds}: cluster/threads time {cluster / threads:.3f}; by round: "
-              + ", ".join(f"{c / t:.3f}" for t, c in zip(times["threads"], times["local:2"],
-                                                         strict=True)))
+        pairs = list(zip(times["threads"], times["local:2"], strict=True))
+        print("cluster/threads, by round: wall time "
+              + ", ".join(f"{c[0] / t[0]:.3f}" for t, c in pairs) + "; CPU time "
+              + ", ".join(f"{c[1] / t[1]:.3f}" for t, c in pairs))
         fixed = min(_timed(lambda: scaleout.run_chunk(
             case_matrix(base, cases[:1]), cases[:1], 0, 8, first_fall)) for _ in range(5))
         print(f"a chunk's fixed cost on its worker (one case: rows, dataset, reduction): "
@@ -180,7 +203,7 @@ def main(count: int = 1_000_000, rounds: int = 2) -> None:
                   f"cases ({size / 2**20:.2f} MiB): {chunk / seconds:,.0f} cases/s, "
                   f"{size / seconds / 2**20:.0f} MiB/s")
 
-    per_case = threads * scaleout.available_cores() / count  # one core's time a case
+    per_case = min(cpu for _, cpu in times["threads"]) / count  # CPU time a case
     per_chunk = per_case * chunk
     write = rates["reduced"][0]
     chunks = -(-100_000_000 // chunk)
@@ -197,4 +220,7 @@ def main(count: int = 1_000_000, rounds: int = 2) -> None:
 
 
 if __name__ == "__main__":
-    main(int(float(sys.argv[1])) if len(sys.argv) > 1 else 1_000_000)
+    if sys.argv[1:] == ["--cold"]:  # a minute or more of both cores: asked for separately
+        print(f"2 workers with a cold cache got the compiled engine in {cold_worker_start():.1f} s")
+    else:
+        main(*(int(float(argument)) for argument in sys.argv[1:3]))

@@ -81,6 +81,8 @@ def stopped_study(store: Path):
     try:
         yield
     except KeyboardInterrupt:
+        if not store.exists():
+            raise
         errors.print(f"[yellow]interrupted:[/] stopped; {escape(str(store))} keeps the cases "
                      "done: run the same command with --resume to continue", highlight=False,
                      soft_wrap=True)
