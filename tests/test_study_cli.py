@@ -31,8 +31,12 @@ def invoke(*arguments):
     return CliRunner().invoke(main, [str(a) for a in arguments])
 
 
-# dask's scheduler warns when another cluster on this machine holds its HTTP port
+# dask's scheduler warns, and leaks the socket it tried, when another cluster on this machine
+# holds its HTTP port 8787 (a shared machine; not in CI)
 @pytest.mark.filterwarnings("ignore:Port 8787 is already in use")
+@pytest.mark.filterwarnings("ignore:unclosed <socket.socket:ResourceWarning")
+@pytest.mark.filterwarnings(
+    "ignore:Exception ignored in. <socket.socket:pytest.PytestUnraisableExceptionWarning")
 def test_sensitivity_writes_its_set_and_store_the_same_on_threads_and_a_cluster(tmp_path):
     spec = tmp_path / "spec.toml"
     spec.write_text(SPEC)
