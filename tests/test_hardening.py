@@ -78,7 +78,7 @@ def test_the_kernel_never_writes_past_the_arrays_it_is_given():
             size = rows * len(fast.FALL_FIELDS)
             memory = np.full(size + 4 * len(fast.FALL_FIELDS), 7.0)  # the table, then a guard
             table = memory[:size].reshape(1, rows, len(fast.FALL_FIELDS))
-            summary = np.zeros((1, 6))
+            summary = np.zeros((1, 7))
             fast.simulate_rows(given[None], nodes, weights, table, summary)
             assert np.all(memory[size:] == 7.0), "wrote past the table"
             codes.append(int(summary[0, 2]))
@@ -108,7 +108,7 @@ def test_a_run_that_ends_by_max_falls_does_not_depend_on_t_end():
     row[fast.P["max_falls"]] = 5
     rows = np.tile(row, (4, 1))
     rows[:, fast.P["t_end"]] = (3.0, 1e100, 1e200, 1e300)
-    falls, summary = np.full((4, 5, len(fast.FALL_FIELDS)), np.nan), np.zeros((4, 6))
+    falls, summary = np.full((4, 5, len(fast.FALL_FIELDS)), np.nan), np.zeros((4, 7))
     fast.simulate_rows(rows, np.zeros((4, 24)), np.zeros((4, 24)), falls, summary)
     assert list(summary[:, 1]) == [fast.TERMINATIONS.index("max_falls")] * 4
     assert list(summary[:, 2]) == [0] * 4

@@ -155,4 +155,15 @@ def test_outputs_of_a_case_agree_with_its_time_series(dry_sand, memory):
                                                            rel=1e-6)
     assert float(batch["work_soil_total"]) == pytest.approx(
         result.energy["soil_work [J]"].iloc[-1], rel=1e-9)
+    # the damper's work by the conservation of energy: what the drop brought in (the kinetic
+    # energy at first contact, gravity's potential counted from there) less what is left at
+    # the end and what the soil and the impacts took; to 1e-8 of that energy (the audit's
+    # residual is ~1e-11)
+    end = result.energy.iloc[-1]
+    brought = 0.5 * (scenario.rover.sprung_mass + scenario.rover.unsprung_mass) \
+        * scenario.touch_speed ** 2
+    left = end["kinetic [J]"] + end["spring [J]"] + end["gravity [J]"]
+    taken = end["soil_work [J]"] + end["impact_loss [J]"]
+    assert float(batch["work_damper_total"]) == pytest.approx(brought - left - taken,
+                                                             abs=1e-8 * brought)
     assert int(batch["falls"]) == len(result.falls)

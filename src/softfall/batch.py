@@ -66,6 +66,7 @@ SUMMARY_LONG_NAMES = {"falls": "number of falls simulated", "termination": "what
                       "error": "error that stopped the run (0: none)",
                       "warnings": "warnings of the run (bit flags)",
                       "energy_residual": "energy residual relative to the largest term",
+                      "work_damper": "work dissipated in the damper over the run",
                       "case": "case number", "fall": "fall number"}
 
 
@@ -164,7 +165,7 @@ def run_rows(rows, workers=None, chunk_size=None, progress=None):
         chosen = arc & (rows[:, fast.P["n"]] == n)
         nodes[chosen], weights[chosen] = fast.quadrature(n, "bekker-arc")
     falls = np.empty((count, width, len(fast.FALL_FIELDS)))  # rows past a case's falls: NaN later
-    summary = np.zeros((count, 6))
+    summary = np.zeros((count, 7))
     # the compiled kernel releases the GIL, so plain threads run chunks side by side
     pool = ThreadPoolExecutor(workers)
     try:
@@ -217,6 +218,7 @@ def batch_dataset(cases, falls, summary):
                         {"flag_masks": [1, 2, 4], "flag_meanings":
                          "contact_past_45_degrees density_law_extrapolated unloading_line_raised"})
     data["energy_residual"] = ("case", summary[:, 4], {"units": "1"})
+    data["work_damper"] = ("case", summary[:, 6], {"units": "J"})
     coords = {"case": np.arange(len(cases)), "fall": np.arange(1, falls.shape[1] + 1)}
     for column in cases.columns:
         coords[f"input_{column}"] = ("case", cases[column].to_numpy(), input_attrs(column))

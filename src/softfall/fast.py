@@ -68,7 +68,7 @@ def load_engine() -> None:
     row[P["t_end"]] = 1e-6
     nodes, weights = quadrature(scenario.soil.n, scenario.options.force_law)
     simulate_rows(row[None, :], nodes[None, :], weights[None, :],
-                  np.empty((1, scenario.run.max_falls, len(FALL_FIELDS))), np.empty((1, 6)))
+                  np.empty((1, scenario.run.max_falls, len(FALL_FIELDS))), np.empty((1, 7)))
 
 
 def quadrature(n: float, law: str):
@@ -156,7 +156,7 @@ def simulate_fast(scenario, samples: int = 4096):
     falls = np.full((scenario.run.max_falls, len(FALL_FIELDS)), np.nan)
     while True:
         buffer = np.empty((samples, len(SAMPLE_FIELDS)))
-        count, termination, error, flags, _, recorded, needed, _ = simulate_case(
+        count, termination, error, flags, _, recorded, needed, *_ = simulate_case(
             row, nodes, weights, falls, buffer)
         if needed <= samples or error:
             break

@@ -24,9 +24,9 @@ The outputs (:data:`OUTPUTS`, SI units):
     ``wong`` memory the soil then springs back elastically from it (Eq. 7), by at most
     ``p_A / k_A``;
 ``work_soil_total`` [J]
-    the work of the soil force summed over every fall (energy the soil took).
-
-The damper's work is not among them: the compiled batch kernel does not return it.
+    the work of the soil force summed over every fall (energy the soil took);
+``work_damper_total`` [J]
+    the work dissipated in the suspension's damper over the run.
 """
 
 from __future__ import annotations
@@ -51,6 +51,7 @@ OUTPUTS = {
     "rut_depth_last": ("m", "depth below the original surface of the deepest point of the "
                           "last fall"),
     "work_soil_total": ("J", "work of the soil force over every fall"),
+    "work_damper_total": ("J", "work dissipated in the damper over the run"),
 }
 
 
@@ -82,6 +83,7 @@ def reduce_outputs(dataset: xr.Dataset) -> xr.Dataset:
         "lifted_out": np.isfinite(first["liftoff_time"]).astype(float),
         "rut_depth_last": deepest,
         "work_soil_total": dataset["work_soil"].sum("fall", skipna=True),
+        "work_damper_total": dataset["work_damper"],
     }
     kept = {}
     for name, value in values.items():

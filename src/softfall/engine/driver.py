@@ -86,32 +86,33 @@ def simulate_case(p, nodes, weights, falls, samples):
     `samples` (rows x len(SAMPLE_FIELDS)).
 
     Returns ``(falls recorded, termination code, error code, warning flags, energy residual,
-    samples recorded, samples needed, soil work at the end)``. The run's table must hold its
-    falls: it never writes outside it, whatever the row says.
+    samples recorded, samples needed, soil work and damper work at the end)``. The run's
+    table must hold its falls: it never writes outside it, whatever the row says.
     """
     if min(int(p[22]), falls.shape[0]) < 1 or falls.shape[1] < len(FALL_FIELDS):
-        return 0, 0, BAD_ARRAYS, 0, 0.0, 0, 0, 0.0
+        return 0, 0, BAD_ARRAYS, 0, 0.0, 0, 0, 0.0, 0.0
     state, y, work = np.empty(STATE_SIZE), np.empty(6), np.empty((WORK_ROWS, 6))
     start_case(p, falls, state, y, work)
     while state[S_STAGE] != DONE:
         advance(p, nodes, weights, falls, samples, state, y, work)
     return (int(state[S_COUNT]), int(state[S_TERMINATION]), int(state[S_ERROR]),
             int(state[S_FLAGS]), state[S_AUDIT_DEVIATION] / state[S_AUDIT_LARGEST],
-            int(state[S_SAMPLES]), int(state[S_NEEDED]), y[4])
+            int(state[S_SAMPLES]), int(state[S_NEEDED]), y[4], y[5])
 
 
 @njit(**COMPILED)
 def simulate_rows(parameters, nodes, weights, falls, summary):
     """Run every row of `parameters` in turn, without the GIL (so that threads run rows side by
-    side); fills `falls` (cases x max_falls x fields) and `summary` (cases x 6: falls,
-    termination, error, flags, residual, final soil work)."""
+    side); fills `falls` (cases x max_falls x fields) and `summary` (cases x 7: falls,
+    termination, error, flags, residual, soil work and damper work at the end)."""
     cases = parameters.shape[0]
     if (parameters.shape[1] < len(PARAMETERS) or nodes.shape[0] < cases
             or weights.shape[0] < cases or nodes.shape[1] != weights.shape[1]
-            or falls.shape[0] < cases or summary.shape[0] < cases or summary.shape[1] < 6):
+            or falls.shape[0] < cases or summary.shape[0] < cases or summary.shape[1] < 7):
         raise ValueError("simulate_rows: the arrays do not fit the parameter rows")
     empty = np.empty((0, len(SAMPLE_FIELDS)))
     for case in range(cases):
         result = simulate_case(parameters[case], nodes[case], weights[case], falls[case], empty)
         summary[case, 0], summary[case, 1], summary[case, 2] = result[0], result[1], result[2]
         summary[case, 3], summary[case, 4], summary[case, 5] = result[3], result[4], result[7]
+        summary[case, 6] = result[8]
