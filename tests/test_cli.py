@@ -140,3 +140,19 @@ def test_help_everywhere():
     for args in (["--help"], ["run", "--help"], ["soils", "--help"]):
         result = CliRunner().invoke(main, args)
         assert result.exit_code == 0 and "Usage" in result.output
+
+
+def test_the_first_run_says_it_compiles_even_when_piped(tmp_path):
+    # A fresh install (here: an empty numba cache) compiles the engine before its first run; a
+    # newcomer reading a log, or a pipe, must be told so, and told nothing of it once cached.
+    import os
+
+    environment = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    command = [sys.executable, "-m", "softfall", "run", str(EXAMPLES / "paper.toml")]
+    first = subprocess.run(command, env=environment, capture_output=True, text=True, check=True)
+    lines = first.stderr.splitlines()
+    assert "compiling the fast engine (once after installing: about half a minute) ..." in lines
+    assert any(line.startswith("compiled in ") and line.endswith(" s") for line in lines)
+    again = subprocess.run(command, env=environment, capture_output=True, text=True, check=True)
+    assert "compil" not in again.stderr
+    assert again.stdout == first.stdout

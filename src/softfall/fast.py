@@ -56,9 +56,16 @@ from .engine.layout import (  # noqa: F401 (the engine's layout, used through th
 )
 
 
+def engine_is_compiled() -> bool:
+    """Whether the compiled engine is on disk already (else :func:`load_engine` compiles it)."""
+    from .engine.cache import is_cached
+
+    return is_cached(simulate_rows) and is_cached(simulate_case)
+
+
 def load_engine() -> None:
-    """Load the compiled engine from the disk cache (the first time: compile it, about a minute) by
-    running a few microseconds of the bundled paper scenario."""
+    """Load the compiled engine from the disk cache (the first time: compile it, about half a
+    minute) by running a few microseconds of the bundled paper scenario."""
     from pathlib import Path
 
     from .scenario import load_scenario

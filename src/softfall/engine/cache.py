@@ -12,6 +12,12 @@ from numba.core.dispatcher import Dispatcher
 STAMP = "softfall-engine.sha256"
 
 
+def is_cached(dispatcher: Dispatcher) -> bool:
+    """Whether `dispatcher` has compiled code on disk (its cache's index lists some): if not,
+    its first call compiles it."""
+    return bool(dispatcher._cache._cache_file._load_index())
+
+
 def flush_if_stale(modules: list[ModuleType]) -> None:
     """Flush the disk caches of the compiled functions of `modules` unless they were written
     for these exact sources (a stamp of their digest is kept beside the caches)."""

@@ -4,10 +4,10 @@ law, Wong's unloading line and the case's shortest natural period. The equations
 
 import math
 
-from numba import njit
+from numba import njit, types
 
 from ..equations import DENSITY_LAW_RANGE, compiled
-from .layout import COMPILED, INLINED, S_DENSITY, SINKAGE
+from .layout import COMPILED, INLINED, S_DENSITY, SINKAGE, VECTOR
 
 DENSITY_LOW, DENSITY_HIGH = DENSITY_LAW_RANGE
 # the equations, compiled (numba resolves a global function, not a namespace's attribute)
@@ -15,11 +15,11 @@ fall_soil, power, contact_half_angle = compiled.fall_soil, compiled.power, \
     compiled.contact_half_angle
 triangular_force, triangular_exact_force = compiled.triangular_force, \
     compiled.triangular_exact_force
-arc_force, backward_tangent = compiled.arc_force, compiled.backward_tangent
+arc_kernel, backward_tangent = compiled.arc_force, compiled.backward_tangent
 unloading_slope, line_force = compiled.unloading_slope, compiled.line_force
 
 
-@njit(**COMPILED)
+@njit(types.Tuple((types.float64,) * 7 + (types.boolean,))(VECTOR, types.int64), **COMPILED)
 def soil_of_fall(p, fall):
     """(density, unit weight, cohesion, k_c, k_phi, K, k_z, extrapolated) of a fall of the case
     `p`: :func:`softfall.equations.fall_soil`, and whether the density law is extrapolated."""
@@ -56,6 +56,13 @@ def shortest_periods(parameters, out):
     """:func:`shortest_period` of each row of `parameters`, at its first fall's soil."""
     for case in range(parameters.shape[0]):
         out[case] = shortest_period(parameters[case], soil_of_fall(parameters[case], 1)[6])
+
+
+@njit(**COMPILED)
+def arc_force(theta_1, radius, width, pressure_coefficient, n, nodes, weights):
+    """:func:`softfall.equations.arc_force`, as a call: its quadrature inlined at each use of
+    the force law (a step's every stage) took a quarter of the engine's compile."""
+    return arc_kernel(theta_1, radius, width, pressure_coefficient, n, nodes, weights)
 
 
 def _law_force(law, s, radius, width, n, pressure_coefficient, k_z, nodes, weights):

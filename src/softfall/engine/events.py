@@ -3,11 +3,11 @@ slopes where known, and the root finder that puts a boundary to rounding."""
 
 import math
 
-from numba import njit
+from numba import njit, types
 
 from .closed_forms import dwell_state, flight_acceleration, flight_state, held_load_rates, load
 from .dop853 import dense, dense_slope
-from .layout import COMPILED, INLINED
+from .layout import COMPILED, INLINED, TABLE, VECTOR
 
 #: Event kinds: the wheel's velocity (deepest point, apex), its depth relative to a level, the
 #: load on the soil relative to a level (pull-out; sinking again), the rest margins of dwell
@@ -73,7 +73,9 @@ def state_at(mode, x, y0, rcont, p, out):
         flight_state(x, y0, p, out)
 
 
-@njit(**COMPILED)  # a call: inlined at its eight sites, the compile took 94 s instead of 56 s
+@njit(types.float64(types.int64, types.float64, types.float64, types.float64, types.float64,
+                    VECTOR, TABLE, VECTOR, types.int64, types.float64, types.float64, VECTOR,
+                    VECTOR, types.float64), **COMPILED)  # (a call: inlined, the compile is longer)
 def root(mode, lo, hi, g_lo, g_hi, y0, rcont, p, kind, level, x_eq, rest, probe, tolerance):
     """The event (kind, level) between lo and hi, where it changes sign: Newton's method kept
     inside the bracket where the event's slope is known (closed forms; on the dense output the

@@ -2,6 +2,8 @@
 the codes it reports, the state record of a running case and the compile options.
 """
 
+from numba import types
+
 #: Row layout of a case's parameters (SI; options as codes).
 PARAMETERS = (
     "sprung_mass", "unsprung_mass", "suspension_stiffness", "suspension_damping", "gravity",
@@ -67,6 +69,10 @@ WORK_ROWS = 31
 #: waits on the last, and this shortens the wait (~9% a case).
 COMPILED = dict(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
 INLINED = dict(COMPILED, inline="always")
+#: The array types of the engine (C-contiguous vectors and tables of float64), for the
+#: signatures given to the functions called with constants: without one, numba compiles a
+#: variant for each constant it is called with (the root finder took seven).
+VECTOR, TABLE = types.float64[::1], types.float64[:, ::1]
 #: The stage functions run without numba's reference counting: they allocate nothing (the
 #: case's arrays are made once, by the driver), and every array an inlined helper of theirs
 #: takes otherwise costs an atomic reference count at each call, a third of a run's time (and

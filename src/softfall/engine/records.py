@@ -3,7 +3,7 @@
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 from .closed_forms import dwell_state, flight_state, load
 from .layout import (
@@ -12,6 +12,8 @@ from .layout import (
     INLINED,
     PULL_OUT,
     SERIES_DETAIL,
+    TABLE,
+    VECTOR,
 )
 
 
@@ -37,7 +39,10 @@ def sample(t, y, force, sinkage, stage, fall, impact, p, e0, audit, samples, n_s
     return n_samples
 
 
-@njit(**COMPILED)
+@njit(types.UniTuple(types.int64, 2)(
+    types.int64, types.float64, types.float64, types.float64, types.float64, VECTOR, VECTOR,
+    types.float64, types.float64, types.float64, types.float64, VECTOR, TABLE, types.int64,
+    VECTOR), **COMPILED)
 def interior_samples(mode, t0, ta, tb, resolution, y_start, p, surface, count, impact, e0,
                      audit, samples, n_samples, state):
     """Record evenly spaced states inside the closed-form piece [ta, tb] of a dwell (mode 1) or

@@ -5,7 +5,7 @@ stage: sinkage on the virgin curve and Wong's elastic line (integrated), dwell a
 
 import math
 
-from numba import njit
+from numba import njit, types
 
 from .closed_forms import dwell_state, flight_piece, flight_state, load, load_turns
 from .contact import law_force, line_force, soil_of_fall, store_soil, unloading_line
@@ -75,6 +75,8 @@ from .layout import (
     STAGE,
     STEP_BUDGET,
     STEP_FRACTION,
+    TABLE,
+    VECTOR,
     W_ATOL,
     W_GA,
     W_GB,
@@ -421,7 +423,8 @@ def dwell_stage(p, nodes, weights, falls, samples, state, y, work):
         state[S_STAGE] = SINKAGE if fired == 1 else PULL_OUT
 
 
-@njit(**STAGE)
+@njit(types.int64(VECTOR, TABLE, VECTOR, VECTOR, TABLE, types.float64, types.boolean),
+      **STAGE)
 def flight_leg(p, samples, state, y, work, touch_depth, rising):
     """One leg of a flight (closed form) in certified pieces (:func:`flight_piece`): rising, to
     the wheel's highest point (returns 0); falling, to the touch at `touch_depth` (0) or a
