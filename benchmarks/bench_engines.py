@@ -10,12 +10,15 @@ Prints, all measured here and now:
   error of max sinkage, max force and soil work per fall);
 * the same through ``simulate`` (the fast engine plus building the result's tables);
 * batch throughput of ``simulate_many`` on 10,000 cases, on one thread and on all cores (best of
-  3): the paper case repeated, and the 100 x 100 grid of ``examples/sweep.toml``.
+  3): the paper case repeated, and the 100 x 100 grid of ``examples/sweep.toml``;
+* what ``simulate()`` costs above the engine (``bench_simulate.py``, run from here);
+* the first ``softfall paper`` of a fresh install: a fresh process with an empty compile cache,
+  compile and report together, wall time, beside the same with the cache warm.
 
 What is compared is timed in turns (5 rounds of 1 reference run, 60 fast calls, 6 ``simulate``;
 3 rounds of 1 and all threads), so that a slow spell of a shared machine falls on both sides.
 
-Run: ``python benchmarks/bench_engines.py`` (about 20 s, plus the compile it measures).
+Run: ``python benchmarks/bench_engines.py`` (about two minutes, with the compiles it measures).
 """
 
 import os
@@ -58,6 +61,16 @@ def first_call_seconds(cache_dir=None):
     output = subprocess.run([sys.executable, "-c", code], env=environment, check=True,
                             capture_output=True, text=True).stdout
     return float(output.split()[-1])
+
+
+def paper_seconds(cache_dir):
+    """Wall time of ``softfall paper`` in a fresh process with numba's cache in `cache_dir`."""
+    with tempfile.TemporaryDirectory() as folder:
+        environment = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "softfall", "paper", "--out", folder + "/report"],
+                       env=environment, check=True, capture_output=True)
+        return time.perf_counter() - start
 
 
 def worst_error(result, truth):
@@ -119,6 +132,19 @@ def main():
             rates = [len(cases) / spent for spent in seconds]
             print(f"  rtol {rtol:g}, {name:<26} {rates[0]:>8,.0f} (1 thread) {rates[1]:>8,.0f} "
                   f"({cores} threads)")
+
+
+    print()
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import bench_simulate
+
+    bench_simulate.main()
+
+    with tempfile.TemporaryDirectory() as cache:
+        cold = paper_seconds(cache)
+        warm = paper_seconds(cache)
+    print(f"\nfirst 'softfall paper' of a fresh install (empty compile cache): {cold:.1f} s wall "
+          f"(target <= 30 s); with the cache warm: {warm:.1f} s")
 
 
 if __name__ == "__main__":

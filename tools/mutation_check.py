@@ -63,7 +63,7 @@ class Mutation:
 
 
 def _m(name, what, edits, tests):
-    return Mutation(name, what, tuple(edits), tuple(tests))
+    return Mutation(name, what, tuple(edits), tuple(dict.fromkeys(tests)))  # (each test once)
 
 
 MUTATIONS = [
