@@ -364,3 +364,24 @@ def test_dop853_tables_are_scipys():
     for name in ("A", "B", "E3", "E5", "D"):
         np.testing.assert_array_equal(getattr(dop853_tables, name),
                                       getattr(dop853_coefficients, name), err_msg=name)
+
+
+def test_batch_results_are_bitwise_the_same_whatever_the_threads_and_chunks(paper):
+    # Each case runs alone on its own arrays: the numbers may not depend on how the batch is cut
+    # or shared out. 240 cases over the options, run on 1 thread in one chunk, on 2 threads in
+    # chunks of 7 and on 2 threads one case at a time: equal to the bit (NaN where NaN).
+    rng = np.random.default_rng(5)
+    count = 240
+    cases = pd.DataFrame({
+        "drop_height": rng.uniform(0.01, 0.4, count),
+        "suspension_damping": rng.uniform(0.0, 600.0, count),
+        "force_law": rng.choice(["triangular", "triangular-exact", "bekker-arc"], count),
+        "memory": rng.choice(["reset", "plastic", "wong"], count),
+        "wong_k0": 10 ** rng.uniform(6, 9, count), "wong_kuA": 10 ** rng.uniform(6, 8, count),
+    })
+    runs = [simulate_many(paper, cases, workers=workers, chunk_size=chunk)
+            for workers, chunk in ((1, count), (2, 7), (2, 1))]
+    for other in runs[1:]:
+        for name, variable in runs[0].data_vars.items():
+            np.testing.assert_array_equal(variable.to_numpy(), other[name].to_numpy(),
+                                          err_msg=name)
