@@ -78,17 +78,30 @@ def worker_start() -> tuple[float, float]:
     return started - start, loaded - started
 
 
+#: Run in a fresh interpreter: a worker process started by "spawn" imports its parent's main
+#: module, and this one imports softfall (hence numba, with its cache dir) before Dask sets
+#: the worker's environment.
+COLD = """
+import tempfile, time
+from distributed import Client, LocalCluster
+with tempfile.TemporaryDirectory() as cache, \\
+        LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None,
+                     env={"NUMBA_CACHE_DIR": cache}) as cluster, Client(cluster) as client:
+    from softfall.fast import load_engine
+    start = time.perf_counter()
+    client.run(load_engine)
+    print(time.perf_counter() - start)
+"""
+
+
 def cold_worker_start() -> float:
     """Seconds for the 2 workers of a new LocalCluster to get the compiled engine when numba's
     cache is cold for them (an empty NUMBA_CACHE_DIR: each compiles it, at the same time)."""
-    from distributed import Client, LocalCluster
+    import subprocess
 
-    with tempfile.TemporaryDirectory() as cache, \
-            LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None,
-                         env={"NUMBA_CACHE_DIR": cache}) as cluster, Client(cluster) as client:
-        start = time.perf_counter()
-        client.run(load_engine)
-        return time.perf_counter() - start
+    done = subprocess.run([sys.executable, "-c", COLD], capture_output=True, text=True,
+                          check=True)
+    return float(done.stdout.split()[-1])
 
 
 def _cpu() -> float:

@@ -375,7 +375,7 @@ def run_study(base: Scenario, cases: pd.DataFrame, *, scheduler: str = "threads"
     :func:`parse_scheduler`).
 
     `reduce`, a picklable top-level function, maps one chunk's ``simulate_many`` Dataset (dims
-    ``case``, ``fall``) to what is kept (dims ``case``[, ...]); None keeps it whole. With
+    ``case``, ``fall``) to what is kept (dims ``case`` first, then any); None keeps it whole. With
     `store` (a Zarr folder), results stream into it as chunks finish; an existing store is
     refused unless `resume` (continue it: the same study, checked, else a one-line
     :class:`SoftfallInputError`; only the missing chunks run) or `overwrite` (start over).
