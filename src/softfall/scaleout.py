@@ -53,10 +53,11 @@ if TYPE_CHECKING:
 
     from .scenario import Scenario
 
-#: Cases in one task (and one Zarr chunk along ``case``). A task costs about 3 ms of scheduling
-#: on a local Dask cluster and 7 ms of fixed work (building and reducing its dataset), beside
-#: 50-300 us a case (benchmarks/bench_scaleout.py): 20,000 cases, one to six seconds of one
-#: core's work, keep that under 1 %, and a resumed study loses at most that much per worker.
+#: Cases in one task (and one Zarr chunk along ``case``). Besides its cases a task costs 10-30
+#: ms on a local Dask cluster (scheduling, transfer, building and reducing its dataset, the
+#: driver's write; benchmarks/bench_scaleout.py), beside 50-300 us a case: 20,000 cases, one to
+#: six seconds of one core's work, keep that near 1 %, and a stopped study loses at most that
+#: much work per worker.
 CHUNK_CASES = 20_000
 #: Fewest chunks a study is cut into when it is small (so that every core gets work).
 MIN_CHUNKS = 16
