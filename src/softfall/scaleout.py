@@ -261,7 +261,7 @@ def _open_store(store: Path, study: _Study, resume: bool, keep_chunks: bool):
         shutil.rmtree(store, ignore_errors=True)
         _create_store(store, study, run_chunk(study.rows[:1], study.cases[:1], 0, study.width,
                                               study.reduce))
-        return zarr.open_group(store, mode="r+", zarr_format=2), study, np.arange(study.chunks)
+        return zarr.open_group(store, mode="r+", zarr_format=2), study, list(range(study.chunks))
     group = zarr.open_group(store, mode="r+", zarr_format=2)
     stored = group.attrs.get("softfall_chunk_cases")
     if keep_chunks and isinstance(stored, int) and stored >= 1:
@@ -277,7 +277,8 @@ def _open_store(store: Path, study: _Study, resume: bool, keep_chunks: bool):
                                  "(its layout was cut short?); start over with --force")
     for leftover in store.rglob("*.partial"):  # a killed write's temporary file
         leftover.unlink()
-    return group, study, np.flatnonzero(np.asarray(group[RECORD][:]) == 0)
+    record = zarr.open_array(store / RECORD, mode="r", zarr_format=2)
+    return group, study, [int(chunk) for chunk in np.flatnonzero(np.asarray(record[:]) == 0)]
 
 
 def _write_chunk(group, study: _Study, chunk: int, result: xr.Dataset) -> None:
@@ -397,7 +398,7 @@ def run_study(base: Scenario, cases: pd.DataFrame, *, scheduler: str = "threads"
     results = {}
     with contextlib.ExitStack() as stack:  # the cluster first: one out of reach stops here
         client = None if parsed.kind == "threads" else stack.enter_context(_dask_client(parsed))
-        group, todo = None, np.arange(study.chunks)
+        group, todo = None, list(range(study.chunks))
         if store is not None:
             store = check_store(store, force=overwrite, resume=resume)
             with interrupts_held():
