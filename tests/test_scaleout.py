@@ -23,14 +23,15 @@ from softfall.sweep import plan_sweep, run_sweep
 
 from helpers import EXAMPLES
 
-#: 20,000 cases in 40 chunks: a few seconds on 2 cores, long enough to be stopped midway.
+#: 20,000 cases in 80 chunks: a few seconds on 2 cores (each chunk written whole, per fall),
+#: long enough to be stopped midway.
 SPEC = """scenario = "{paper}"
 [axes]
 drop_height = {{ start = 0.02, stop = {top}, num = 100 }}
 suspension_damping = {{ start = 0.0, stop = 400.0, num = 200 }}
 """
-CHUNK = 500
-CHUNKS = 40
+CHUNK = 250
+CHUNKS = 80
 
 
 def first_fall(dataset: xr.Dataset) -> xr.Dataset:
@@ -105,6 +106,7 @@ def _resume_and_compare(spec, out, reference):
     store = out / "sweep.zarr"
     before = complete_chunks(store)
     assert 0 < before < CHUNKS, f"stopped with {before} of {CHUNKS} chunks: not midway"
+    print(f"stopped with {before} of {CHUNKS} chunks complete")
     seen = []
     run_sweep(plan_sweep(spec, out, resume=True), progress=seen.append)
     assert seen[0] == before * CHUNK and seen[-1] == CHUNKS * CHUNK  # the rest, not all
