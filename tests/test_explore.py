@@ -192,8 +192,21 @@ ENGINE = 1e-8
 SERIES = 1e-6
 
 
+#: For every plot: does each of its glyphs with data lie within the plot's axes?
+IN_VIEW = """() => [...Bokeh.documents[0]._all_models.values()].filter(m => m.type === 'Figure')
+    .flatMap(plot => plot.renderers.filter(r => r.data_source.get_length() > 0).map(r => {
+        const inside = (values, range) => Array.from(values).every(v => v === null ||
+            Number.isNaN(v) || (range.start <= v && v <= range.end));
+        const data = r.data_source.data, glyph = r.glyph;
+        return inside(data[glyph.x.field], plot.x_range) &&
+            inside(data[(glyph.y ?? glyph.top).field], plot.y_range);
+    }))"""
+
+
 def assert_plots_show(page, result, case="current") -> None:
-    """The plotted series of `case` are `result`'s, in the plots' units (mm, N)."""
+    """The plotted series of `case` are `result`'s, in the plots' units (mm, N), in view."""
+    in_view = page.evaluate(IN_VIEW)
+    assert len(in_view) >= 12 and all(in_view)  # 4 series, k_z bars, 7 energy terms at least
     series = result.timeseries
     np.testing.assert_allclose(source_column(page, f"{case}-series", "t"), series["time [s]"],
                                rtol=SERIES)
@@ -274,6 +287,22 @@ def test_pinned_case_is_overlaid_and_compared(page, paper_case):
     page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('pinned-series')"
                            ".data.t.length === 0")
     assert_plots_show(page, constant, "current")
+
+
+VISIBLE = """column => [...Bokeh.documents[0]._all_models.values()].filter(model =>
+    model.type === 'GlyphRenderer' && model.data_source.name === 'current-series' &&
+    model.glyph.y?.field === column).map(model => model.visible)"""
+
+
+@browser_test
+def test_clicking_a_legend_entry_hides_its_line_and_shows_it_again(page):
+    assert page.evaluate(VISIBLE, "z_us") == [True]
+    entry = page.get_by_text("wheel, current", exact=True)
+    entry.click()
+    page.wait_for_function(f"() => ({VISIBLE})('z_us')[0] === false")
+    assert page.evaluate(VISIBLE, "z_s") == [True]  # the other lines stay
+    entry.click()
+    page.wait_for_function(f"() => ({VISIBLE})('z_us')[0] === true")
 
 
 def download(page, name: str, folder: Path) -> Path:

@@ -7,6 +7,7 @@ outputs are never overwritten without ``--force``.
 
 import contextlib
 import functools
+import importlib
 import math
 import sys
 import warnings
@@ -252,7 +253,8 @@ def sweep(spec, out_dir, force, scheduler, resume, chunk_cases):
 @click.option("--model", type=click.Choice(["bekker", "upadhyaya", "reece", "wong", "all"]),
               default="bekker", show_default=True, help="What to fit (Bekker always is).")
 @click.option("--out", "out_dir", type=click.Path(path_type=Path), default=Path("fit-out"),
-              show_default=True, help="Folder for soil.toml, fit.png and summary.csv.")
+              show_default=True, help="Folder for soil.toml, fit.png, summary.csv and "
+              "soil-covariance.csv (Bekker's estimates and their covariance).")
 @click.option("--cohesion", type=float, default=0.0, show_default=True,
               help="Soil cohesion [Pa], for Reece's form and the soil file.")
 @click.option("--unit-weight", type=float, default=0.0, show_default=True,
@@ -265,7 +267,8 @@ def fit(data, model, out_dir, cohesion, unit_weight, force):
 
     cohesion = RULES["cohesion"].check("--cohesion", cohesion)
     unit_weight = RULES["unit_weight"].check("--unit-weight", unit_weight)
-    targets = prepare_outputs(out_dir, ("soil.toml", "fit.png", "summary.csv"), force)
+    targets = prepare_outputs(out_dir, ("soil.toml", "fit.png", "summary.csv",
+                                        fitting.COVARIANCE_FILE), force)
     table = fitting.read_plate_tests(data)
     models = fitting.MODELS if model == "all" else (model,)
     if model == "all" and not (cohesion > 0 and unit_weight > 0):
@@ -291,10 +294,12 @@ def fit(data, model, out_dir, cohesion, unit_weight, force):
                          soft_wrap=True)
     text = fitting.soil_file_text(fits["bekker"], Path(data).name, cohesion, fits.get("wong"))
     figure = fitting.plot_fits(table, fits["bekker"])
+    covariance = fitting.covariance_table(fits["bekker"])
     out_dir.mkdir(parents=True, exist_ok=True)
     write_set({targets[0]: lambda p: Path(p).write_text(text),
                targets[1]: lambda p: figure.savefig(p, dpi=120, format="png"),
-               targets[2]: lambda p: summary.to_csv(p, index=False)})
+               targets[2]: lambda p: summary.to_csv(p, index=False),
+               targets[3]: lambda p: covariance.to_csv(p, index=False)})
     console.print("wrote " + ", ".join(str(t) for t in targets), highlight=False)
 
 
@@ -394,3 +399,95 @@ def explore(scenario, port, address, allow_origins, no_browser):
 
     serve(scenario, port=port, address=address, show=not no_browser,
           allow_origins=allow_origins)
+
+
+# --- sensitivity and uq studies -----------------------------------------------------------
+
+
+def _run_study(spec, out_dir, force, scheduler, resume, chunk_cases, command):
+    """Read a study, check its outputs and store, run it on the engine: (study, files, run)."""
+    from .scaleout import check_store
+    from .study import case_count, read_study
+    from .study_outputs import engine_evaluator
+
+    module = importlib.import_module(f"softfall.{command}")
+    study = read_study(spec, command)
+    targets = prepare_outputs(out_dir, module.FILES, force)
+    store = check_store(out_dir / module.STORE, force=force, resume=resume)
+    for marginal in study.marginals:
+        console.print(escape(f"input {marginal.text}, sampled in [{marginal.low:g}, "
+                             f"{marginal.high:g}] (SI)"), highlight=False)
+    load_fast_engine()
+    with stopped_study(store), case_progress(case_count(study)) as progress:
+        evaluate = engine_evaluator(study.base, store=store, scheduler=scheduler, resume=resume,
+                                    overwrite=force, chunk_cases=chunk_cases, progress=progress)
+        result = getattr(module, f"run_{command}")(study, evaluate)
+    return result, targets, store
+
+
+def _say_written(result, targets, store):
+    failed = int((result.outputs.isna().any(axis=1)).sum())
+    console.print(f"{len(result.cases)} cases ({failed} without every output); wrote "
+                  + ", ".join(str(p) for p in [*targets, store]), highlight=False)
+
+
+@main.command(short_help="Which uncertain inputs drive each output (Sobol', Morris).")
+@click.argument("spec", type=click.Path(path_type=Path))
+@click.option("--out", "out_dir", type=click.Path(path_type=Path),
+              default=Path("sensitivity-out"), show_default=True,
+              help="Folder for indices.csv, convergence.csv, summary.csv, the plots and the "
+                   "store samples.zarr.")
+@click.option("--force", is_flag=True, help="Overwrite existing outputs.")
+@scheduler_option
+@chunk_option
+@clean_errors
+def sensitivity(spec, out_dir, force, scheduler, resume, chunk_cases):
+    """Global sensitivity of the outputs to the uncertain inputs of a study SPEC (TOML), by
+    SALib: Sobol' indices (S1, ST, S2, 95 % bootstrap intervals) or Morris screening."""
+    from .sensitivity import ranking, write_sensitivity
+
+    result, targets, store = _run_study(spec, out_dir, force, scheduler, resume, chunk_cases,
+                                        "sensitivity")
+    write_sensitivity(result, targets)
+    console.print("inputs independent (Sobol' and Morris assume it); lifted_out: indices of "
+                  "its 0/1 indicator, its mean (summary.csv) the probability", highlight=False)
+    for line in ranking(result):
+        console.print(escape(line), highlight=False, soft_wrap=True)
+    for message in result.notes:
+        errors.print(f"[yellow]warning:[/] {escape(message)}", highlight=False, soft_wrap=True)
+    _say_written(result, targets, store)
+
+
+@main.command(short_help="Carry input uncertainty to the outputs (Monte Carlo, QMC).")
+@click.argument("spec", type=click.Path(path_type=Path))
+@click.option("--out", "out_dir", type=click.Path(path_type=Path), default=Path("uq-out"),
+              show_default=True,
+              help="Folder for statistics.csv, exceedance.csv, distributions.png and the store "
+                   "samples.zarr.")
+@click.option("--force", is_flag=True, help="Overwrite existing outputs.")
+@scheduler_option
+@chunk_option
+@clean_errors
+def uq(spec, out_dir, force, scheduler, resume, chunk_cases):
+    """Propagate the input distributions of a study SPEC (TOML) through the engine:
+    percentiles, distributions and probabilities of exceeding thresholds."""
+    from .uq import write_uq
+
+    result, targets, store = _run_study(spec, out_dir, force, scheduler, resume, chunk_cases,
+                                        "uq")
+    write_uq(result, targets)
+    if result.study.correlation is not None:
+        console.print("correlated inputs: Gaussian copula", highlight=False)
+    for row in result.statistics.itertuples():
+        percentiles = ", ".join(f"{column} {getattr(row, column):.4g}"
+                                for column in result.statistics.columns
+                                if column.startswith("p"))
+        console.print(f"{row.output}{f' ({row.variant})' if row.variant else ''} \\[{row.unit}]: "
+                      f"mean {row.mean:.4g}, sd {row.sd:.3g}, {percentiles}", highlight=False)
+    for row in result.exceedance.itertuples():
+        unit = "" if row.unit == "1" else f" {row.unit}"
+        console.print(f"P({row.output} > {row.threshold:g}{unit})"
+                      f"{f' ({row.variant})' if row.variant else ''} = "
+                      f"{row.probability:.4g}, 95 % interval [{row.low:.4g}, {row.high:.4g}] "
+                      f"({row.exceeding} of {row.cases})", highlight=False)
+    _say_written(result, targets, store)
