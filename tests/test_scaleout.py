@@ -23,14 +23,14 @@ from softfall.sweep import plan_sweep, run_sweep
 
 from helpers import EXAMPLES
 
-#: 20,000 cases in 80 chunks: a few seconds on 2 cores (each chunk written whole, per fall),
-#: long enough to be stopped midway.
+#: 30,000 cases in 80 chunks: several seconds on 2 cores (each chunk written whole, per fall),
+#: long enough to be stopped midway even when the machine is busy.
 SPEC = """scenario = "{paper}"
 [axes]
-drop_height = {{ start = 0.02, stop = {top}, num = 100 }}
+drop_height = {{ start = 0.02, stop = {top}, num = 150 }}
 suspension_damping = {{ start = 0.0, stop = 400.0, num = 200 }}
 """
-CHUNK = 250
+CHUNK = 375
 CHUNKS = 80
 
 
