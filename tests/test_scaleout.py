@@ -85,11 +85,17 @@ def uninterrupted(tmp_path_factory):
     return spec, folder / "whole"
 
 
+def _default_interrupt():
+    """A terminal gives a command Ctrl-C's default handling, whatever this process has."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start(spec, out, *options, **popen):
     return subprocess.Popen(
         [sys.executable, "-m", "softfall", "sweep", str(spec), "--out", str(out),
          "--chunk-cases", str(CHUNK), *options],
-        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, **popen)
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+        preexec_fn=_default_interrupt, **popen)
 
 
 def _wait_for_chunks(process, store, chunks):
@@ -134,7 +140,7 @@ def test_ctrl_c_to_a_cluster_sweep_stops_it_cleanly_and_it_resumes(uninterrupted
     _wait_for_chunks(process, out / "sweep.zarr", 2)
     os.killpg(process.pid, signal.SIGINT)
     _, stderr = process.communicate(timeout=60)
-    assert process.returncode == 130, stderr
+    assert process.returncode == 130, (stderr, signal.getsignal(signal.SIGINT))
     assert stderr.splitlines() == [f"interrupted: stopped; {out / 'sweep.zarr'} keeps the cases "
                                    "done: run the same command with --resume to continue"]
     deadline = time.monotonic() + 30
