@@ -23,14 +23,15 @@ from softfall.sweep import plan_sweep, run_sweep
 
 from helpers import EXAMPLES
 
-#: 20,000 cases in 40 chunks: a few seconds on 2 cores, long enough to be stopped midway.
+#: 30,000 cases in 80 chunks: several seconds on 2 cores (each chunk written whole, per fall),
+#: long enough to be stopped midway even when the machine is busy.
 SPEC = """scenario = "{paper}"
 [axes]
-drop_height = {{ start = 0.02, stop = {top}, num = 100 }}
+drop_height = {{ start = 0.02, stop = {top}, num = 150 }}
 suspension_damping = {{ start = 0.0, stop = 400.0, num = 200 }}
 """
-CHUNK = 500
-CHUNKS = 40
+CHUNK = 375
+CHUNKS = 80
 
 
 def first_fall(dataset: xr.Dataset) -> xr.Dataset:
@@ -84,11 +85,17 @@ def uninterrupted(tmp_path_factory):
     return spec, folder / "whole"
 
 
+def _default_interrupt():
+    """A terminal gives a command Ctrl-C's default handling, whatever this process has."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start(spec, out, *options, **popen):
     return subprocess.Popen(
         [sys.executable, "-m", "softfall", "sweep", str(spec), "--out", str(out),
          "--chunk-cases", str(CHUNK), *options],
-        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, **popen)
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+        preexec_fn=_default_interrupt, **popen)
 
 
 def _wait_for_chunks(process, store, chunks):
@@ -105,6 +112,7 @@ def _resume_and_compare(spec, out, reference):
     store = out / "sweep.zarr"
     before = complete_chunks(store)
     assert 0 < before < CHUNKS, f"stopped with {before} of {CHUNKS} chunks: not midway"
+    print(f"stopped with {before} of {CHUNKS} chunks complete")
     seen = []
     run_sweep(plan_sweep(spec, out, resume=True), progress=seen.append)
     assert seen[0] == before * CHUNK and seen[-1] == CHUNKS * CHUNK  # the rest, not all
@@ -132,7 +140,7 @@ def test_ctrl_c_to_a_cluster_sweep_stops_it_cleanly_and_it_resumes(uninterrupted
     _wait_for_chunks(process, out / "sweep.zarr", 2)
     os.killpg(process.pid, signal.SIGINT)
     _, stderr = process.communicate(timeout=60)
-    assert process.returncode == 130, stderr
+    assert process.returncode == 130, (stderr, signal.getsignal(signal.SIGINT))
     assert stderr.splitlines() == [f"interrupted: stopped; {out / 'sweep.zarr'} keeps the cases "
                                    "done: run the same command with --resume to continue"]
     deadline = time.monotonic() + 30

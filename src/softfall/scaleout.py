@@ -53,10 +53,11 @@ if TYPE_CHECKING:
 
     from .scenario import Scenario
 
-#: Cases in one task (and one Zarr chunk along ``case``). A task costs about 3 ms of scheduling
-#: on a local Dask cluster and 7 ms of fixed work (building and reducing its dataset), beside
-#: 50-300 us a case (benchmarks/bench_scaleout.py): 20,000 cases, one to six seconds of one
-#: core's work, keep that under 1 %, and a resumed study loses at most that much per worker.
+#: Cases in one task (and one Zarr chunk along ``case``). Besides its cases a task costs 10-30
+#: ms on a local Dask cluster (scheduling, transfer, building and reducing its dataset, the
+#: driver's write; benchmarks/bench_scaleout.py), beside 50-300 us a case: 20,000 cases, one to
+#: six seconds of one core's work, keep that near 1 %, and a stopped study loses at most that
+#: much work per worker.
 CHUNK_CASES = 20_000
 #: Fewest chunks a study is cut into when it is small (so that every core gets work).
 MIN_CHUNKS = 16
@@ -260,7 +261,7 @@ def _open_store(store: Path, study: _Study, resume: bool, keep_chunks: bool):
         shutil.rmtree(store, ignore_errors=True)
         _create_store(store, study, run_chunk(study.rows[:1], study.cases[:1], 0, study.width,
                                               study.reduce))
-        return zarr.open_group(store, mode="r+", zarr_format=2), study, np.arange(study.chunks)
+        return zarr.open_group(store, mode="r+", zarr_format=2), study, list(range(study.chunks))
     group = zarr.open_group(store, mode="r+", zarr_format=2)
     stored = group.attrs.get("softfall_chunk_cases")
     if keep_chunks and isinstance(stored, int) and stored >= 1:
@@ -276,7 +277,8 @@ def _open_store(store: Path, study: _Study, resume: bool, keep_chunks: bool):
                                  "(its layout was cut short?); start over with --force")
     for leftover in store.rglob("*.partial"):  # a killed write's temporary file
         leftover.unlink()
-    return group, study, np.flatnonzero(np.asarray(group[RECORD][:]) == 0)
+    record = zarr.open_array(store / RECORD, mode="r", zarr_format=2)
+    return group, study, [int(chunk) for chunk in np.flatnonzero(np.asarray(record[:]) == 0)]
 
 
 def _write_chunk(group, study: _Study, chunk: int, result: xr.Dataset) -> None:
@@ -375,7 +377,7 @@ def run_study(base: Scenario, cases: pd.DataFrame, *, scheduler: str = "threads"
     :func:`parse_scheduler`).
 
     `reduce`, a picklable top-level function, maps one chunk's ``simulate_many`` Dataset (dims
-    ``case``, ``fall``) to what is kept (dims ``case``[, ...]); None keeps it whole. With
+    ``case``, ``fall``) to what is kept (dims ``case`` first, then any); None keeps it whole. With
     `store` (a Zarr folder), results stream into it as chunks finish; an existing store is
     refused unless `resume` (continue it: the same study, checked, else a one-line
     :class:`SoftfallInputError`; only the missing chunks run) or `overwrite` (start over).
@@ -396,7 +398,7 @@ def run_study(base: Scenario, cases: pd.DataFrame, *, scheduler: str = "threads"
     results = {}
     with contextlib.ExitStack() as stack:  # the cluster first: one out of reach stops here
         client = None if parsed.kind == "threads" else stack.enter_context(_dask_client(parsed))
-        group, todo = None, np.arange(study.chunks)
+        group, todo = None, list(range(study.chunks))
         if store is not None:
             store = check_store(store, force=overwrite, resume=resume)
             with interrupts_held():
