@@ -313,7 +313,8 @@ def _dask_client(scheduler: Scheduler) -> Iterator[object]:
     if scheduler.kind == "local":
         fast.load_engine()  # compiled here first if the cache is cold: the workers then load it
         cluster = LocalCluster(n_workers=scheduler.workers, threads_per_worker=1,
-                               processes=True, dashboard_address=None,
+                               processes=True, dashboard_address=":0",  # (None still took
+                               # Dask's port 8787, and clashed with any other cluster there)
                                silence_logs=logging.ERROR, preload=[__name__])
         client = Client(cluster)
     else:
