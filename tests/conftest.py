@@ -1,8 +1,21 @@
+import subprocess
+import sys
+
 import pytest
 
 from softfall import load_scenario
 
 from helpers import EXAMPLES
+
+
+def pytest_configure(config):
+    """Compile the fast engine (if its cache is cold) in a process of its own before the suite:
+    every process of the suite, this one too, then runs the engine loaded from the disk cache.
+    Freshly compiled and cache-loaded code agree on every fall to the bit but, as measured, not
+    on the energy residual's last digits, which would make the suite's comparisons across
+    processes (threads vs a Dask cluster, a resumed store) depend on which process compiled."""
+    subprocess.run([sys.executable, "-c", "import softfall.fast as f; f.load_engine()"],
+                   check=True)
 
 
 @pytest.fixture

@@ -184,6 +184,9 @@ def run(scenario, out_dir, force, engine):
     if out_dir is not None:
         prepare_outputs(out_dir, RESULT_FILES, force)
     if engine == "fast":
+        from .fast import check_run_lengths, parameters_of
+
+        check_run_lengths(parameters_of(loaded)[None, :], lambda _: "run")  # (before compiling)
         load_fast_engine()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
