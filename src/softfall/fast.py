@@ -33,8 +33,7 @@ import math
 
 import numpy as np
 
-from .engine.closed_forms import SHORTEST_PIECE  # noqa: F401 (documented here)
-from .engine.contact import shortest_period, shortest_periods  # noqa: F401
+from .engine.contact import shortest_periods
 from .engine.driver import simulate_case, simulate_rows
 from .engine.layout import (  # noqa: F401 (the engine's layout, used through this module)
     BAD_ARRAYS,
