@@ -5,8 +5,8 @@ Each is written once, as plain Python on numpy: the public functions of
 :mod:`softfall.soil_change` and :mod:`softfall.wheel_force` (and through them the reference
 engine) call it on arrays, so it uses numpy's functions, and its branches are on parameters
 (the exponent, the soil change), never on the arrays. :data:`compiled` holds the same functions
-compiled by numba for scalars, calling each other compiled, which the fast engine inlines into
-its loop.
+compiled by numba for scalars, calling each other compiled, which the fast engine calls (each
+compiled once; LLVM inlines them into its loop).
 """
 
 import types
@@ -14,8 +14,10 @@ import types
 import numpy as np
 from numba import njit
 
+#: As the fast engine's (softfall.engine.layout.CALLED); not inlined by numba, which would type
+#: each copy anew at every use (~3 s of the engine's compile)
 KERNEL = dict(cache=True, nogil=True, error_model="numpy", fastmath={"contract"},
-              inline="always")
+              _nrt=False)
 
 #: Standard gravity [m/s^2]: Eq. (31)'s kgf to N factor, a unit conversion, not a planet's
 #: gravity.
@@ -182,7 +184,7 @@ def backward_tangent(force_a, force_1, force_2, step):
 
 
 def _compile(functions):
-    """numba versions of `functions` (inlined where called), in a namespace of their own where
+    """numba versions of `functions`, in a namespace of their own where
     the names of the others are their compiled versions too."""
     namespace = dict(globals())
     for function in functions:

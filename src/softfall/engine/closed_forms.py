@@ -6,7 +6,7 @@ import math
 
 from numba import njit
 
-from .layout import INLINED
+from .layout import CALLED
 
 #: Flight pieces are certified to show every event at their ends (:func:`flight_piece`), but
 #: no shorter than this fraction of a twentieth of the suspension's period: where the wheel's
@@ -14,13 +14,13 @@ from .layout import INLINED
 SHORTEST_PIECE = 1e-6
 
 
-@njit(**INLINED)
+@njit(**CALLED)
 def load(y, p):
     """Load the wheel puts on the soil, L = m_us g + k_s (z_s - z_us) + c_s (v_s - v_us)."""
     return p[1] * p[4] + p[2] * (y[0] - y[1]) + p[3] * (y[2] - y[3])
 
 
-@njit(**INLINED)
+@njit(**CALLED)
 def oscillator(t, x0, w0, alpha, omega_squared):
     """Damped oscillator x'' + 2 alpha x' + omega^2 x = 0 from (x0, w0): (x, x') at t.
 
@@ -50,7 +50,7 @@ def oscillator(t, x0, w0, alpha, omega_squared):
             decay * (w0 * c - (alpha * w0 + omega_squared * x0) * s))
 
 
-@njit(**INLINED)
+@njit(**CALLED)
 def flight_state(t, y0, p, out):
     """Both masses airborne: the centre of mass falls freely, the relative motion of the
     suspension is a damped oscillator (Eqs. 25-26 with F = 0); damper work from its energy."""
@@ -69,7 +69,7 @@ def flight_state(t, y0, p, out):
     out[5] = y0[5] + 0.5 * (reduced * (w0 * w0 - w * w) + k_s * (x0 * x0 - x * x))
 
 
-@njit(**INLINED)
+@njit(**CALLED)
 def dwell_state(t, y0, p, out):
     """Wheel held at rest: the sprung mass oscillates about its equilibrium on the spring."""
     m_s, k_s, c_s, g = p[0], p[2], p[3], p[4]
@@ -81,13 +81,13 @@ def dwell_state(t, y0, p, out):
                                                                     - y_rel * y_rel))
 
 
-@njit(**INLINED)
+@njit(**CALLED)
 def flight_acceleration(y, p):
     """The wheel's acceleration in flight (Eq. 26 with F = 0)."""
     return p[4] + (p[2] * (y[0] - y[1]) + p[3] * (y[2] - y[3])) / p[1]
 
 
-@njit(**INLINED)
+@njit(**CALLED)
 def held_load_rates(y, p):
     """With the wheel held (dwell; Eq. 25 with v_us = 0): the rate of the load,
     k_s v_s + c_s a_s, and the rate's rate."""
@@ -97,7 +97,7 @@ def held_load_rates(y, p):
     return rate, k_s * acceleration - c_s * rate / m_s
 
 
-@njit(**INLINED)
+@njit(**CALLED)
 def load_turns(y, p):
     """Turns of the load in a dwell that starts at y: (the first after the start, the spacing of
     the next ones; inf: none).
@@ -123,7 +123,7 @@ def load_turns(y, p):
     return (first if first > 0.0 else math.inf), math.inf
 
 
-@njit(**INLINED)
+@njit(**CALLED)
 def flight_piece(y, p, touch_depth, shortest):
     """Length [s] of a flight piece from y certified to hold at most one zero of the wheel's
     velocity v_us, so that its ends show every event (the apex; the touch at `touch_depth`, or

@@ -7,7 +7,7 @@ import math
 from numba import njit, types
 
 from ..equations import DENSITY_LAW_RANGE, compiled
-from .layout import COMPILED, INLINED, S_DENSITY, SINKAGE, VECTOR
+from .layout import CALLED, COMPILED, INLINED, S_DENSITY, SINKAGE, VECTOR
 
 DENSITY_LOW, DENSITY_HIGH = DENSITY_LAW_RANGE
 # the equations, compiled (numba resolves a global function, not a namespace's attribute)
@@ -15,7 +15,7 @@ fall_soil, power, contact_half_angle = compiled.fall_soil, compiled.power, \
     compiled.contact_half_angle
 triangular_force, triangular_exact_force = compiled.triangular_force, \
     compiled.triangular_exact_force
-arc_kernel, backward_tangent = compiled.arc_force, compiled.backward_tangent
+arc_force, backward_tangent = compiled.arc_force, compiled.backward_tangent
 unloading_slope, line_force = compiled.unloading_slope, compiled.line_force
 
 
@@ -30,7 +30,7 @@ def soil_of_fall(p, fall):
     return soil[0], soil[1], soil[2], soil[3], soil[4], soil[5], soil[6], extrapolated
 
 
-@njit(**INLINED)
+@njit(**CALLED)
 def store_soil(state, soil):
     """Put a fall's soil (:func:`soil_of_fall`) into a case's state record; returns whether the
     density law was extrapolated."""
@@ -56,13 +56,6 @@ def shortest_periods(parameters, out):
     """:func:`shortest_period` of each row of `parameters`, at its first fall's soil."""
     for case in range(parameters.shape[0]):
         out[case] = shortest_period(parameters[case], soil_of_fall(parameters[case], 1)[6])
-
-
-@njit(**COMPILED)
-def arc_force(theta_1, radius, width, pressure_coefficient, n, nodes, weights):
-    """:func:`softfall.equations.arc_force`, as a call: its quadrature inlined at each use of
-    the force law (a step's every stage) took a quarter of the engine's compile."""
-    return arc_kernel(theta_1, radius, width, pressure_coefficient, n, nodes, weights)
 
 
 def _law_force(law, s, radius, width, n, pressure_coefficient, k_z, nodes, weights):

@@ -15,6 +15,7 @@ from numba import njit
 from .contact import shortest_period, soil_of_fall, store_soil
 from .layout import (
     BAD_ARRAYS,
+    CALLED,
     COMPILED,
     DONE,
     DWELL,
@@ -38,7 +39,6 @@ from .layout import (
     S_TERMINATION,
     SAMPLE_FIELDS,
     SINKAGE,
-    STAGE,
     STATE_SIZE,
     STEP_FRACTION,
     W_ATOL,
@@ -66,7 +66,7 @@ def start_case(p, falls, state, y, work):
     state[S_COUNT] = 1
 
 
-@njit(**STAGE)
+@njit(**CALLED)
 def advance(p, nodes, weights, falls, samples, state, y, work):
     """Carry a case through its current stage, to the next (or DONE)."""
     stage = int(state[S_STAGE])

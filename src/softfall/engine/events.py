@@ -7,7 +7,7 @@ from numba import njit, types
 
 from .closed_forms import dwell_state, flight_acceleration, flight_state, held_load_rates, load
 from .dop853 import dense, dense_slope
-from .layout import COMPILED, INLINED, TABLE, VECTOR
+from .layout import CALLED, COMPILED, INLINED, TABLE, VECTOR
 
 #: Event kinds: the wheel's velocity (deepest point, apex), its depth relative to a level, the
 #: load on the soil relative to a level (pull-out; sinking again), the rest margins of dwell
@@ -41,7 +41,7 @@ def event_value(kind, y, p, level, x_eq, rest):
     return rest[2] - energy
 
 
-@njit(**INLINED)
+@njit(**CALLED)
 def event_slope(mode, kind, y, p):
     """Time derivative of an event function in flight or dwell, where the closed form gives it
     (Eqs. 25-26, with F = 0 in flight and v_us = 0 in dwell); NaN elsewhere (rest margins)."""
@@ -61,7 +61,7 @@ def crossed(before, after, direction):
     return (before < 0.0 <= after) if direction > 0 else (before > 0.0 >= after)
 
 
-@njit(**INLINED)
+@njit(**CALLED)
 def state_at(mode, x, y0, rcont, p, out):
     """State at `x`: dense output at theta = x of a step (ON_STEP), or x seconds into a dwell or
     a flight from y0."""

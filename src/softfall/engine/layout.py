@@ -61,23 +61,26 @@ W_STAGES, W_RCONT, W_Y, W_NEW, W_TRIAL, W_PROBE, W_START, W_GA, W_GB, W_ATOL = (
     0, 16, 23, 24, 25, 26, 27, 28, 29, 30)
 WORK_ROWS = 31
 
-#: Compiled once, cached on disk. The small helpers that take arrays (the right-hand side and
-#: its force law, the closed forms, events, samples, the dense output) are inlined: as calls,
-#: each array passed costs atomic reference-count updates, which took about half of the run
-#: time (and contended between threads in a batch). "contract" lets a * b + c be one fused
-#: multiply-add (one rounding instead of two, where the CPU has it): each stage of a step
-#: waits on the last, and this shortens the wait (~9% a case).
+#: Compiled once, cached on disk. "contract" lets a * b + c be one fused multiply-add (one
+#: rounding instead of two, where the CPU has it): each stage of a step waits on the last, and
+#: this shortens the wait (~9% a case).
 COMPILED = dict(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
+#: The engine's functions that take arrays run without numba's reference counting: they
+#: allocate nothing (the case's arrays are made once, by the driver), and every array passed
+#: to a function otherwise costs an atomic reference count at each call, a third of a run's
+#: time (and contended between threads, whose cases' parameter rows share one array). Each is
+#: compiled once and called; LLVM inlines the small ones where they are used.
+CALLED = dict(COMPILED, _nrt=False)
+#: The hot path is inlined by numba itself (a step's right-hand side with its force law, the
+#: dense output, the events and samples of each step): as calls, each would pass its arrays
+#: field by field (a case ~7% slower). Inlining more costs compile time for nothing: numba
+#: types every inlined copy anew (the closed forms, events and stage helpers inlined too made
+#: the compile ~6 s longer).
 INLINED = dict(COMPILED, inline="always")
 #: The array types of the engine (C-contiguous vectors and tables of float64), for the
 #: signatures given to the functions called with constants: without one, numba compiles a
 #: variant for each constant it is called with (the root finder took seven).
 VECTOR, TABLE = types.float64[::1], types.float64[:, ::1]
-#: The stage functions run without numba's reference counting: they allocate nothing (the
-#: case's arrays are made once, by the driver), and every array an inlined helper of theirs
-#: takes otherwise costs an atomic reference count at each call, a third of a run's time (and
-#: contended between threads, whose cases' parameter rows share one array).
-STAGE = dict(COMPILED, _nrt=False)
 
 #: Most integration steps and closed-form pieces a case may take: a guard, far above what a
 #: run within softfall.rules.MAX_PERIODS needs (20 steps a period), against a run that cannot

@@ -7,6 +7,7 @@ from numba import njit, types
 
 from .closed_forms import dwell_state, flight_state, load
 from .layout import (
+    CALLED,
     COMPILED,
     DWELL,
     INLINED,
@@ -64,7 +65,7 @@ def interior_samples(mode, t0, ta, tb, resolution, y_start, p, surface, count, i
     return n_samples, parts - 1
 
 
-@njit(**INLINED)
+@njit(**CALLED)
 def open_fall(row, number, t, y, surface, soil):
     """Open fall `number` in its record `row` at its touch-down (time t, state y): the speeds,
     the sinkage there (also its deepest so far), the soil work so far and its soil."""

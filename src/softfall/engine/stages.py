@@ -28,6 +28,7 @@ from .events import (
 )
 from .layout import (
     BEYOND_RADIUS,
+    CALLED,
     DONE,
     DWELL,
     ELASTIC,
@@ -42,7 +43,6 @@ from .layout import (
     F_RUT_DEPTH,
     F_SINKAGE_MAX,
     F_SINKAGE_MAX_TIME,
-    INLINED,
     LINE_RAISED,
     LOAD_TOLERANCE,
     MAX_FALLS,
@@ -72,7 +72,6 @@ from .layout import (
     S_TERMINATION,
     S_TIME,
     SINKAGE,
-    STAGE,
     STEP_BUDGET,
     STEP_FRACTION,
     TABLE,
@@ -93,7 +92,7 @@ from .layout import (
 from .records import interior_samples, open_fall, sample
 
 
-@njit(**INLINED)
+@njit(**CALLED)
 def finish(state, termination=0, error=0):
     """End the run: how it ended (TERMINATIONS; 0: t_end) and its error (0: none, or kept)."""
     state[S_STAGE] = DONE
@@ -102,7 +101,7 @@ def finish(state, termination=0, error=0):
         state[S_ERROR] = error
 
 
-@njit(**INLINED)
+@njit(**CALLED)
 def tolerances(p, atol):
     """DOP853's absolute tolerances of a case's state vector, into `atol`: rtol/100 of its
     scales (length, speed, energy) from its drop and wheel."""
@@ -116,7 +115,7 @@ def tolerances(p, atol):
         atol[i] = atol[i] * rtol * 1e-2  # (as (scales * rtol) * 1e-2)
 
 
-@njit(**INLINED)
+@njit(**CALLED)
 def step_event(stage, candidate, ascending, surface, radius, line):
     """Event `candidate` (0-2) of an integrated stage: (kind, level, direction; kind -1: none).
     Sinkage: the deepest point (0), the radius reached (1). Wong's line: its end (0: the release
@@ -138,7 +137,7 @@ def step_event(stage, candidate, ascending, surface, radius, line):
     return WHEEL_DEPTH, line[0], 1
 
 
-@njit(**INLINED)
+@njit(**CALLED)
 def step_events(stage, ascending, first_step, y, y_new, h, p, surface, pressure_coefficient,
                 k_z, line, nodes, weights, x_eq, rest, stages, trial, probe, rcont):
     """The earliest event inside an accepted step y -> y_new of an integrated stage, located on
@@ -190,7 +189,7 @@ def step_events(stage, ascending, first_step, y, y_new, h, p, surface, pressure_
     return best, fired
 
 
-@njit(**STAGE)
+@njit(**CALLED)
 def integrate(p, nodes, weights, samples, state, state_vector, work):
     """Carry a sinkage or elastic stage by DOP853 with error control, from the state's time to
     the stage's first event or t_end: returns the event's candidate (:func:`step_event`), or -1
@@ -270,7 +269,7 @@ def integrate(p, nodes, weights, samples, state, state_vector, work):
     return fired
 
 
-@njit(**STAGE)
+@njit(**CALLED)
 def sinkage_stage(p, nodes, weights, falls, samples, state, y, work):
     """The wheel sinks on the virgin curve to its deepest point; then Wong's line (memory
     "wong"), pull-out (the load pulls the wheel up) or dwell."""
@@ -309,7 +308,7 @@ def sinkage_stage(p, nodes, weights, falls, samples, state, y, work):
         state[S_STAGE] = DWELL
 
 
-@njit(**STAGE)
+@njit(**CALLED)
 def elastic_stage(p, nodes, weights, falls, samples, state, y, work):
     """On Wong's line (F_A at z_A, falling to zero at the release depth) between turns of the
     wheel, z_us monotone in each: to rest on it, back onto the virgin curve past z_A, or off it
@@ -338,7 +337,7 @@ def elastic_stage(p, nodes, weights, falls, samples, state, y, work):
         state[S_STAGE] = PULL_OUT if ascending else SINKAGE
 
 
-@njit(**STAGE)
+@njit(**CALLED)
 def dwell_stage(p, nodes, weights, falls, samples, state, y, work):
     """The wheel held by the soil while the sprung mass oscillates on it (closed form), in
     pieces from turn to turn of the load (so that the load is monotone in each): until it
@@ -424,7 +423,7 @@ def dwell_stage(p, nodes, weights, falls, samples, state, y, work):
 
 
 @njit(types.int64(VECTOR, TABLE, VECTOR, VECTOR, TABLE, types.float64, types.boolean),
-      **STAGE)
+      **CALLED)
 def flight_leg(p, samples, state, y, work, touch_depth, rising):
     """One leg of a flight (closed form) in certified pieces (:func:`flight_piece`): rising, to
     the wheel's highest point (returns 0); falling, to the touch at `touch_depth` (0) or a
@@ -495,7 +494,7 @@ def flight_leg(p, samples, state, y, work, touch_depth, rising):
     return fired
 
 
-@njit(**STAGE)
+@njit(**CALLED)
 def flight_stage(p, nodes, weights, falls, samples, state, y, work):
     """Lift-off: the fall's contact ends and the soil of the next fall is set; then the flight,
     leg by leg (up to a highest point, down to the touch or a lowest point above the soil, and
@@ -535,7 +534,7 @@ def flight_stage(p, nodes, weights, falls, samples, state, y, work):
     touch_down(p, nodes, weights, falls, state, y)
 
 
-@njit(**STAGE)
+@njit(**CALLED)
 def touch_down(p, nodes, weights, falls, state, y):
     """The wheel touches the soil: a new fall opens, on the surface the memory gives; with
     plastic memory the wheel's momentum is lost into the soil (an impact) and it is held,
