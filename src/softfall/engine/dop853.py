@@ -7,7 +7,7 @@ from numba import njit
 
 from .contact import stage_force
 from .dop853_tables import E3, E5, EXTENDED, STAGES, A, B, D
-from .layout import COMPILED, INLINED
+from .layout import CALLED, COMPILED, INLINED
 
 #: The state is (z_s, z_us, v_s, v_us, soil work, damper work); the rates depend on the first
 #: four only, so the inner stages of a step are formed for those.
@@ -32,7 +32,7 @@ def rates(z_s, z_us, v_s, v_us, p, mode, surface, pressure_coefficient, k_z, lin
     return a_s, a_us, force
 
 
-@njit(**INLINED)
+@njit(**CALLED)
 def rhs(y, p, mode, surface, pressure_coefficient, k_z, line, nodes, weights, out, row):
     """:func:`rates` at the state y; returns the force."""
     return rates(y[0], y[1], y[2], y[3], p, mode, surface, pressure_coefficient, k_z, line,
@@ -48,7 +48,8 @@ def step(y, h, p, mode, surface, pressure_coefficient, k_z, line, nodes, weights
     # rates are added from registers, not memory: each stage waits for the last, and this
     # shortens the wait (a case ~14% quicker)
     k0, k1, k2, k3 = stages[0, 0], stages[0, 1], stages[0, 2], stages[0, 3]
-    for s in range(1, STAGES):
+    z_s = z_us = end_force = 0.0
+    for s in range(1, STAGES + 1):  # (the last, A's row STAGES = B, is y_new: FSAL)
         a0 = a1 = a2 = a3 = 0.0
         for j in range(s - 1):
             c = A[s, j]
@@ -59,15 +60,14 @@ def step(y, h, p, mode, surface, pressure_coefficient, k_z, line, nodes, weights
         c = A[s, s - 1]
         z_s, z_us = y[0] + h * (a0 + c * k0), y[1] + h * (a1 + c * k1)
         k0, k1 = y[2] + h * (a2 + c * k2), y[3] + h * (a3 + c * k3)  # (v = z')
-        k2, k3, _ = rates(z_s, z_us, k0, k1, p, mode, surface, pressure_coefficient, k_z, line,
-                          nodes, weights, stages, s)
-    for i in range(6):
+        k2, k3, end_force = rates(z_s, z_us, k0, k1, p, mode, surface, pressure_coefficient,
+                                  k_z, line, nodes, weights, stages, s)
+    y_new[0], y_new[1], y_new[2], y_new[3] = z_s, z_us, k0, k1
+    for i in range(DYNAMIC, 6):
         acc = 0.0
         for j in range(STAGES):
             acc += B[j] * stages[j, i]
         y_new[i] = y[i] + h * acc
-    end_force = rhs(y_new, p, mode, surface, pressure_coefficient, k_z, line, nodes, weights,
-                    stages, STAGES)
     err5, err3 = 0.0, 0.0  # scipy's DOP853 error norm
     for i in range(6):
         acc5, acc3 = 0.0, 0.0
