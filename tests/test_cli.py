@@ -151,7 +151,7 @@ def test_the_first_run_says_it_compiles_even_when_piped(tmp_path):
     command = [sys.executable, "-m", "softfall", "run", str(EXAMPLES / "paper.toml")]
     first = subprocess.run(command, env=environment, capture_output=True, text=True, check=True)
     lines = first.stderr.splitlines()
-    assert "compiling the fast engine (once after installing: about half a minute) ..." in lines
+    assert "compiling the fast engine (once after installing: about 20 s) ..." in lines
     assert any(line.startswith("compiled in ") and line.endswith(" s") for line in lines)
     again = subprocess.run(command, env=environment, capture_output=True, text=True, check=True)
     assert "compil" not in again.stderr

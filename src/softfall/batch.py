@@ -166,6 +166,7 @@ def run_rows(rows, workers=None, chunk_size=None, progress=None):
         nodes[chosen], weights[chosen] = fast.quadrature(n, "bekker-arc")
     falls = np.empty((count, width, len(fast.FALL_FIELDS)))  # rows past a case's falls: NaN later
     summary = np.zeros((count, 7))
+    fast.load_engine()
     # the compiled kernel releases the GIL, so plain threads run chunks side by side
     pool = ThreadPoolExecutor(workers)
     try:

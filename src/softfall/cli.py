@@ -141,7 +141,7 @@ def load_fast_engine() -> None:
         with errors.status("loading the compiled engine"):
             load_engine()
         return
-    errors.print("compiling the fast engine (once after installing: about half a minute) ...",
+    errors.print("compiling the fast engine (once after installing: about 20 s) ...",
                  highlight=False)
     start = time.perf_counter()
     with errors.status("compiling the fast engine"):

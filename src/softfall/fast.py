@@ -29,6 +29,7 @@ core is the package :mod:`softfall.engine`, in its parts; this module is its Pyt
 a scenario as a row, the checks before a run, its errors, and the result of one run.
 """
 
+import functools
 import math
 
 import numpy as np
@@ -62,13 +63,19 @@ def engine_is_compiled() -> bool:
     return is_cached(simulate_rows) and is_cached(simulate_case)
 
 
+@functools.cache
 def load_engine() -> None:
-    """Load the compiled engine from the disk cache (the first time: compile it, about half a
-    minute) by running a few microseconds of the bundled paper scenario."""
+    """Load the compiled engine from the disk cache, once a process, by running a few
+    microseconds of the bundled paper scenario. The first time after installing, it compiles
+    it (:func:`softfall.engine.cache.compile_stages`: its stages in two processes at once, then
+    the driver; about 15 s)."""
     from pathlib import Path
 
+    from .engine.cache import compile_stages
     from .scenario import load_scenario
 
+    if not engine_is_compiled():
+        compile_stages()
     scenario = load_scenario(Path(__file__).parent / "data" / "scenarios" / "paper.toml")
     row = parameters_of(scenario)
     row[P["t_end"]] = 1e-6
@@ -160,6 +167,7 @@ def simulate_fast(scenario, samples: int = 4096):
     check_run_lengths(row[None, :], lambda _: "run")
     nodes, weights = quadrature(scenario.soil.n, scenario.options.force_law)
     falls = np.full((scenario.run.max_falls, len(FALL_FIELDS)), np.nan)
+    load_engine()
     while True:
         buffer = np.empty((samples, len(SAMPLE_FIELDS)))
         count, termination, error, flags, _, recorded, needed, *_ = simulate_case(

@@ -19,7 +19,11 @@ arc_force, backward_tangent = compiled.arc_force, compiled.backward_tangent
 unloading_slope, line_force = compiled.unloading_slope, compiled.line_force
 
 
-@njit(types.Tuple((types.float64,) * 7 + (types.boolean,))(VECTOR, types.int64), **COMPILED)
+#: soil_of_fall's argument types (see softfall.engine.cache.SIGNED)
+SOIL_OF_FALL_TYPES = (VECTOR, types.int64)
+
+
+@njit(**COMPILED)
 def soil_of_fall(p, fall):
     """(density, unit weight, cohesion, k_c, k_phi, K, k_z, extrapolated) of a fall of the case
     `p`: :func:`softfall.equations.fall_soil`, and whether the density law is extrapolated."""

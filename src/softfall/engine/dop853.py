@@ -3,11 +3,11 @@ norm and step-size rule (scipy's DOP853, the reference engine's), and its dense 
 
 import math
 
-from numba import njit
+from numba import njit, types
 
 from .contact import stage_force
 from .dop853_tables import E3, E5, EXTENDED, STAGES, A, B, D
-from .layout import CALLED, COMPILED, INLINED
+from .layout import CALLED, COMPILED, INLINED, TABLE, VECTOR
 
 #: The state is (z_s, z_us, v_s, v_us, soil work, damper work); the rates depend on the first
 #: four only, so the inner stages of a step are formed for those.
@@ -30,6 +30,11 @@ def rates(z_s, z_us, v_s, v_us, p, mode, surface, pressure_coefficient, k_z, lin
     out[row, 4] = force * v_us
     out[row, 5] = p[3] * (v_s - v_us) * (v_s - v_us)
     return a_s, a_us, force
+
+
+#: rhs's argument types (see softfall.engine.cache.parts)
+RHS_TYPES = (VECTOR, VECTOR, types.int64, types.float64, types.float64, types.float64, VECTOR,
+             VECTOR, VECTOR, TABLE, types.int64)
 
 
 @njit(**CALLED)

@@ -41,11 +41,16 @@ from .layout import (
     SINKAGE,
     STATE_SIZE,
     STEP_FRACTION,
+    TABLE,
+    VECTOR,
     W_ATOL,
     WORK_ROWS,
 )
 from .records import open_fall
 from .stages import dwell_stage, elastic_stage, flight_stage, sinkage_stage, tolerances
+
+#: start_case's argument types: (p, falls, state, y, work)
+START_CASE_TYPES = (VECTOR, TABLE, VECTOR, VECTOR, TABLE)
 
 
 @njit(**COMPILED)

@@ -73,9 +73,13 @@ def state_at(mode, x, y0, rcont, p, out):
         flight_state(x, y0, p, out)
 
 
-@njit(types.float64(types.int64, types.float64, types.float64, types.float64, types.float64,
-                    VECTOR, TABLE, VECTOR, types.int64, types.float64, types.float64, VECTOR,
-                    VECTOR, types.float64), **COMPILED)  # (a call: inlined, the compile is longer)
+#: root's argument types (see softfall.engine.cache.SIGNED)
+ROOT_TYPES = (types.int64, types.float64, types.float64, types.float64, types.float64, VECTOR,
+              TABLE, VECTOR, types.int64, types.float64, types.float64, VECTOR, VECTOR,
+              types.float64)
+
+
+@njit(**COMPILED)  # (a call: inlined, the compile is longer)
 def root(mode, lo, hi, g_lo, g_hi, y0, rcont, p, kind, level, x_eq, rest, probe, tolerance):
     """The event (kind, level) between lo and hi, where it changes sign: Newton's method kept
     inside the bracket where the event's slope is known (closed forms; on the dense output the

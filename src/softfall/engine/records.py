@@ -40,10 +40,13 @@ def sample(t, y, force, sinkage, stage, fall, impact, p, e0, audit, samples, n_s
     return n_samples
 
 
-@njit(types.UniTuple(types.int64, 2)(
-    types.int64, types.float64, types.float64, types.float64, types.float64, VECTOR, VECTOR,
-    types.float64, types.float64, types.float64, types.float64, VECTOR, TABLE, types.int64,
-    VECTOR), **COMPILED)
+#: interior_samples' argument types (see softfall.engine.cache.SIGNED)
+INTERIOR_SAMPLES_TYPES = (types.int64, types.float64, types.float64, types.float64,
+                          types.float64, VECTOR, VECTOR, types.float64, types.float64,
+                          types.float64, types.float64, VECTOR, TABLE, types.int64, VECTOR)
+
+
+@njit(**COMPILED)
 def interior_samples(mode, t0, ta, tb, resolution, y_start, p, surface, count, impact, e0,
                      audit, samples, n_samples, state):
     """Record evenly spaced states inside the closed-form piece [ta, tb] of a dwell (mode 1) or

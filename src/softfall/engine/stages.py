@@ -43,6 +43,7 @@ from .layout import (
     F_RUT_DEPTH,
     F_SINKAGE_MAX,
     F_SINKAGE_MAX_TIME,
+    INLINED,
     LINE_RAISED,
     LOAD_TOLERANCE,
     MAX_FALLS,
@@ -91,8 +92,11 @@ from .layout import (
 )
 from .records import interior_samples, open_fall, sample
 
+#: A stage function's argument types: (p, nodes, weights, falls, samples, state, y, work)
+STAGE_TYPES = (VECTOR, VECTOR, VECTOR, TABLE, TABLE, VECTOR, VECTOR, TABLE)
 
-@njit(**CALLED)
+
+@njit(**INLINED)
 def finish(state, termination=0, error=0):
     """End the run: how it ended (TERMINATIONS; 0: t_end) and its error (0: none, or kept)."""
     state[S_STAGE] = DONE
@@ -422,8 +426,11 @@ def dwell_stage(p, nodes, weights, falls, samples, state, y, work):
         state[S_STAGE] = SINKAGE if fired == 1 else PULL_OUT
 
 
-@njit(types.int64(VECTOR, TABLE, VECTOR, VECTOR, TABLE, types.float64, types.boolean),
-      **CALLED)
+#: flight_leg's argument types (see softfall.engine.cache.SIGNED)
+FLIGHT_LEG_TYPES = (VECTOR, TABLE, VECTOR, VECTOR, TABLE, types.float64, types.boolean)
+
+
+@njit(**CALLED)
 def flight_leg(p, samples, state, y, work, touch_depth, rising):
     """One leg of a flight (closed form) in certified pieces (:func:`flight_piece`): rising, to
     the wheel's highest point (returns 0); falling, to the touch at `touch_depth` (0) or a
