@@ -9,11 +9,9 @@ from helpers import EXAMPLES
 
 
 def pytest_configure(config):
-    """Compile the fast engine (if its cache is cold) in a process of its own before the suite:
-    every process of the suite, this one too, then runs the engine loaded from the disk cache.
-    Freshly compiled and cache-loaded code agree on every fall to the bit but, as measured, not
-    on the energy residual's last digits, which would make the suite's comparisons across
-    processes (threads vs a Dask cluster, a resumed store) depend on which process compiled."""
+    """Compile the fast engine (if its cache is cold) in a process of its own before the suite,
+    as a first run does (in two processes at once): every process of the suite, this one too,
+    then loads it from the disk cache, and no test's time includes the compile."""
     subprocess.run([sys.executable, "-c", "import softfall.fast as f; f.load_engine()"],
                    check=True)
 
