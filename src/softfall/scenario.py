@@ -295,6 +295,22 @@ def load_scenario(path: str | os.PathLike) -> Scenario:
     return scenario_from_dict(data, path.parent, name=path.stem)
 
 
+
+def spec_base(spec: dict, path: Path, where: str, known: set[str],
+              why=lambda key: "") -> Scenario:
+    """The base scenario of a sweep or study spec read from `path`, once the spec's fields are
+    checked: one line names a field not in `known` (with `why(key)`, where it says why it is
+    refused), or a ``scenario`` that is not a path (relative to the spec)."""
+    for key in spec:
+        if key not in known:
+            raise SoftfallInputError(f"{where}: unknown field {key!r}{why(key)}; allowed: "
+                                     f"{', '.join(sorted(known))}")
+    scenario = spec.get("scenario")
+    if not isinstance(scenario, str):
+        raise SoftfallInputError(f"{where}: scenario = {scenario!r}: must be the path of the "
+                                 "base scenario (a string)")
+    return load_scenario(path.parent / scenario)
+
 # --- writing TOML ----------------------------------------------------------------------------
 
 

@@ -48,7 +48,7 @@ from .batch import CHOICES, INPUTS, NUMERIC
 from .errors import SoftfallInputError
 from .fit import COVARIANCE_FILE
 from .rules import FINITE, POSITIVE, RULES, Rule
-from .scenario import Scenario, load_scenario
+from .scenario import Scenario, spec_base
 from .units import UNITS, read_text, read_toml, split_key, to_si
 
 #: Each distribution's parameters (``low``/``high`` of normal and lognormal are optional
@@ -319,17 +319,9 @@ def read_study(path: str | os.PathLike, command: str) -> Study:
     spec = read_toml(path, where)
     known = {"scenario", "method", "samples", "seed", "inputs", "variants", *OPTIONS[command]}
     known |= {"correlation", "soil"} if command == "uq" else set()
-    for key in spec:
-        if key not in known:
-            refused = " (uq only: Sobol and Morris indices assume independent inputs)" if key in (
-                "correlation", "soil") else ""
-            raise SoftfallInputError(f"{where}: unknown field {key!r}{refused}; allowed: "
-                                     f"{', '.join(sorted(known))}")
-    scenario = spec.get("scenario")
-    if not isinstance(scenario, str):
-        raise SoftfallInputError(f"{where}: scenario = {scenario!r}: must be the path of the "
-                                 "base scenario (a string)")
-    base = load_scenario(path.parent / scenario)
+    base = spec_base(spec, path, where, known, lambda key: (
+        " (uq only: Sobol and Morris indices assume independent inputs)"
+        if key in ("correlation", "soil") else ""))
     method = spec.get("method", METHODS[command][0])
     if method not in METHODS[command]:
         raise SoftfallInputError(f"{where}: method = {method!r}: must be one of "

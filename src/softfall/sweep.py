@@ -26,7 +26,7 @@ from .errors import SoftfallInputError
 from .outputs import prepare_outputs, write_set
 from .rules import FINITE, NONNEGATIVE, RULES, Rule, check_table_size
 from .scaleout import check_store
-from .scenario import Scenario, load_scenario
+from .scenario import Scenario, spec_base
 from .units import read_text, read_toml
 
 if TYPE_CHECKING:
@@ -134,16 +134,7 @@ def read_sweep(path: str | os.PathLike) -> Sweep:
     path = Path(path)
     text = read_text(path, "sweep spec")
     spec = read_toml(path, "sweep spec")
-    known = {"scenario", "axes", "samples", "seed", "plot"}
-    for key in spec:
-        if key not in known:
-            raise SoftfallInputError(f"sweep spec: unknown field {key!r}; allowed: "
-                                     f"{', '.join(sorted(known))}")
-    scenario = spec.get("scenario")
-    if not isinstance(scenario, str):
-        raise SoftfallInputError(f"sweep spec: scenario = {scenario!r}: must be the path of the "
-                                 "base scenario (a string)")
-    base = load_scenario(path.parent / scenario)
+    base = spec_base(spec, path, "sweep spec", {"scenario", "axes", "samples", "seed", "plot"})
     axes = _table(spec, "axes", {})
     if not axes:
         raise SoftfallInputError("sweep spec: [axes] is empty; give at least one axis")
