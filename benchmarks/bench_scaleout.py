@@ -175,7 +175,7 @@ def main(count: int = 1_000_000, rounds: int = 1) -> None:
     print(f"per-task overhead (no-op task, 2-process LocalCluster): {overhead * 1e3:.2f} ms")
     started, loaded = worker_start()
     print(f"LocalCluster of 2 started in {started:.2f} s; each worker loaded the compiled engine "
-          f"from the warm cache in {loaded:.2f} s (a compile is about a minute)")
+          f"from the warm cache in {loaded:.2f} s")
 
     with tempfile.TemporaryDirectory() as name:
         folder = Path(name)
