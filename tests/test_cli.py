@@ -156,3 +156,13 @@ def test_the_first_run_says_it_compiles_even_when_piped(tmp_path):
     again = subprocess.run(command, env=environment, capture_output=True, text=True, check=True)
     assert "compil" not in again.stderr
     assert again.stdout == first.stdout
+    # caches written for other sources (their stamp's digest differs: as after an edit of any
+    # engine file) are flushed before any is loaded, and the engine compiles anew
+    stamps = list((tmp_path / "cache").rglob("softfall-engine.sha256"))
+    assert stamps
+    for stamp in stamps:
+        stamp.write_text("0" * 64)
+    edited = subprocess.run(command, env=environment, capture_output=True, text=True, check=True)
+    assert "compiling the fast engine (once after installing: about 20 s) ..." in \
+        edited.stderr.splitlines()
+    assert edited.stdout == first.stdout

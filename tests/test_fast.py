@@ -385,3 +385,21 @@ def test_batch_results_are_bitwise_the_same_whatever_the_threads_and_chunks(pape
         for name, variable in runs[0].data_vars.items():
             np.testing.assert_array_equal(variable.to_numpy(), other[name].to_numpy(),
                                           err_msg=name)
+
+
+def test_importing_the_engine_compiles_and_loads_nothing():
+    # The disk cache is checked against the engine's sources when it is imported (and flushed if
+    # they changed): nothing compiled may be loaded before, as a function compiled at import (a
+    # signature in its decorator) would be, from a stale cache too.
+    code = ("import numba, softfall.engine as e, softfall.equations as q\n"
+            "modules = [getattr(e, m) for m in dir(e) if not m.startswith('_')] + [q]\n"
+            "found = [f for m in modules if hasattr(m, '__dict__') for f in vars(m).values()\n"
+            "         if isinstance(f, numba.core.dispatcher.Dispatcher)]\n"
+            "found += [f for f in vars(q.compiled).values()]\n"
+            "print(len(found), sum(len(f.overloads) for f in found))")
+    import subprocess
+    import sys
+
+    output = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            check=True).stdout.split()
+    assert int(output[0]) > 40 and output[1] == "0"
