@@ -148,7 +148,8 @@ def test_the_first_run_says_it_compiles_even_when_piped(tmp_path):
     import os
 
     environment = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
-    command = [sys.executable, "-m", "softfall", "run", str(EXAMPLES / "paper.toml")]
+    paper_path = EXAMPLES / "paper.toml"
+    command = [sys.executable, "-m", "softfall", "run", str(paper_path)]
     first = subprocess.run(command, env=environment, capture_output=True, text=True, check=True)
     lines = first.stderr.splitlines()
     assert "compiling the fast engine (once after installing: about 20 s) ..." in lines
@@ -162,7 +163,13 @@ def test_the_first_run_says_it_compiles_even_when_piped(tmp_path):
     assert stamps
     for stamp in stamps:
         stamp.write_text("0" * 64)
-    edited = subprocess.run(command, env=environment, capture_output=True, text=True, check=True)
-    assert "compiling the fast engine (once after installing: about 20 s) ..." in \
-        edited.stderr.splitlines()
-    assert edited.stdout == first.stdout
+    # (here the first call of the Python API, which says so too)
+    code = f"import softfall; softfall.simulate(softfall.load_scenario({str(paper_path)!r}))"
+    edited = subprocess.run([sys.executable, "-W", "ignore", "-c", code], env=environment,
+                            capture_output=True, text=True, check=True)
+    lines = edited.stderr.splitlines()
+    assert lines[0] == "softfall: compiling the fast engine (once after installing: about 20 s) ..."
+    assert lines[1].startswith("softfall: compiled in ") and len(lines) == 2
+    rebuilt = subprocess.run(command, env=environment, capture_output=True, text=True, check=True)
+    assert "compil" not in rebuilt.stderr
+    assert rebuilt.stdout == first.stdout

@@ -10,7 +10,6 @@ import functools
 import importlib
 import math
 import sys
-import time
 import warnings
 from pathlib import Path
 
@@ -135,18 +134,10 @@ def main():
 def load_fast_engine() -> None:
     """Load the compiled engine; the first run after installing compiles it, and says so (also
     when the output is not a terminal: a newcomer should not wait on a silent command)."""
-    from .fast import engine_is_compiled, load_engine
+    from .fast import load_engine
 
-    if engine_is_compiled():
-        with errors.status("loading the compiled engine"):
-            load_engine()
-        return
-    errors.print("compiling the fast engine (once after installing: about 20 s) ...",
-                 highlight=False)
-    start = time.perf_counter()
-    with errors.status("compiling the fast engine"):
-        load_engine()
-    errors.print(f"compiled in {time.perf_counter() - start:.0f} s", highlight=False)
+    with errors.status("loading the fast engine"):
+        load_engine(announce=lambda line: errors.print(line, highlight=False))
 
 
 def fall_table(falls, title: str) -> Table:

@@ -31,6 +31,8 @@ a scenario as a row, the checks before a run, its errors, and the result of one 
 
 import functools
 import math
+import sys
+import time
 
 import numpy as np
 
@@ -63,19 +65,32 @@ def engine_is_compiled() -> bool:
     return is_cached(simulate_rows) and is_cached(simulate_case)
 
 
+#: What a first run says while it compiles the engine.
+COMPILING = "compiling the fast engine (once after installing: about 20 s) ..."
+
+
+def _to_stderr(line: str) -> None:
+    print(f"softfall: {line}", file=sys.stderr, flush=True)
+
+
 @functools.cache
-def load_engine() -> None:
+def load_engine(announce=_to_stderr) -> None:
     """Load the compiled engine from the disk cache, once a process, by running a few
     microseconds of the bundled paper scenario. The first time after installing, it compiles
     it (:func:`softfall.engine.cache.compile_stages`: its stages in two processes at once, then
-    the driver; about 15 s)."""
+    the driver; about 15 s) and says so by `announce` (a line to stderr; None: nothing)."""
     from pathlib import Path
 
     from .engine.cache import compile_stages
     from .scenario import load_scenario
 
     if not engine_is_compiled():
+        if announce:
+            announce(COMPILING)
+        start = time.perf_counter()
         compile_stages()
+        if announce:
+            announce(f"compiled in {time.perf_counter() - start:.0f} s")
     scenario = load_scenario(Path(__file__).parent / "data" / "scenarios" / "paper.toml")
     row = parameters_of(scenario)
     row[P["t_end"]] = 1e-6
