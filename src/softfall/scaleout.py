@@ -407,7 +407,10 @@ def run_study(base: Scenario, cases: pd.DataFrame, *, scheduler: str = "threads"
         done = len(rows) - sum(study.size(chunk) for chunk in todo)
         if progress:
             progress(done)
-        finished = _on_threads(study, todo) if client is None else _on_dask(client, study, todo)
+        # closed on the way out before the client is (a chunk's generator left to the garbage
+        # collector would cancel its futures on a closed client, printing a traceback)
+        finished = stack.enter_context(contextlib.closing(
+            _on_threads(study, todo) if client is None else _on_dask(client, study, todo)))
         for chunk, result in finished:
             if group is not None:
                 with interrupts_held():
