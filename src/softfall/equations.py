@@ -184,8 +184,8 @@ def backward_tangent(force_a, force_1, force_2, step):
 
 
 def _compile(functions):
-    """numba versions of `functions`, in a namespace of their own where
-    the names of the others are their compiled versions too."""
+    """numba versions of `functions`, in a namespace of their own where the names of the others
+    are their compiled versions too."""
     namespace = dict(globals())
     for function in functions:
         clone = types.FunctionType(function.__code__, namespace, function.__name__,

@@ -84,19 +84,20 @@ def load_engine(announce=_to_stderr) -> None:
     from .engine.cache import compile_stages
     from .scenario import load_scenario
 
-    if not engine_is_compiled():
+    compiling = not engine_is_compiled()
+    if compiling:
         if announce:
             announce(COMPILING)
         start = time.perf_counter()
         compile_stages()
-        if announce:
-            announce(f"compiled in {time.perf_counter() - start:.0f} s")
     scenario = load_scenario(Path(__file__).parent / "data" / "scenarios" / "paper.toml")
     row = parameters_of(scenario)
     row[P["t_end"]] = 1e-6
     nodes, weights = quadrature(scenario.soil.n, scenario.options.force_law)
     simulate_rows(row[None, :], nodes[None, :], weights[None, :],
                   np.empty((1, scenario.run.max_falls, len(FALL_FIELDS))), np.empty((1, 7)))
+    if compiling and announce:  # (the driver was compiled by this run)
+        announce(f"compiled in {time.perf_counter() - start:.0f} s")
 
 
 def quadrature(n: float, law: str):

@@ -19,7 +19,7 @@ arc_force, backward_tangent = compiled.arc_force, compiled.backward_tangent
 unloading_slope, line_force = compiled.unloading_slope, compiled.line_force
 
 
-#: soil_of_fall's argument types (see softfall.engine.cache.SIGNED)
+#: soil_of_fall's argument types (see softfall.engine.cache.parts)
 SOIL_OF_FALL_TYPES = (VECTOR, types.int64)
 
 

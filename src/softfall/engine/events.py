@@ -73,7 +73,7 @@ def state_at(mode, x, y0, rcont, p, out):
         flight_state(x, y0, p, out)
 
 
-#: root's argument types (see softfall.engine.cache.SIGNED)
+#: root's argument types (see softfall.engine.cache.parts)
 ROOT_TYPES = (types.int64, types.float64, types.float64, types.float64, types.float64, VECTOR,
               TABLE, VECTOR, types.int64, types.float64, types.float64, VECTOR, VECTOR,
               types.float64)

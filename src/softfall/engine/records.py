@@ -40,7 +40,7 @@ def sample(t, y, force, sinkage, stage, fall, impact, p, e0, audit, samples, n_s
     return n_samples
 
 
-#: interior_samples' argument types (see softfall.engine.cache.SIGNED)
+#: interior_samples' argument types (see softfall.engine.cache.parts)
 INTERIOR_SAMPLES_TYPES = (types.int64, types.float64, types.float64, types.float64,
                           types.float64, VECTOR, VECTOR, types.float64, types.float64,
                           types.float64, types.float64, VECTOR, TABLE, types.int64, VECTOR)

@@ -426,7 +426,7 @@ def dwell_stage(p, nodes, weights, falls, samples, state, y, work):
         state[S_STAGE] = SINKAGE if fired == 1 else PULL_OUT
 
 
-#: flight_leg's argument types (see softfall.engine.cache.SIGNED)
+#: flight_leg's argument types (see softfall.engine.cache.parts)
 FLIGHT_LEG_TYPES = (VECTOR, TABLE, VECTOR, VECTOR, TABLE, types.float64, types.boolean)
 
 
