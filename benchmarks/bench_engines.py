@@ -11,6 +11,8 @@ Prints, all measured here and now:
 * the same through ``simulate`` (the fast engine plus building the result's tables);
 * batch throughput of ``simulate_many`` on 10,000 cases, on one thread and on all cores (best of
   3): the paper case repeated, and the 100 x 100 grid of ``examples/sweep.toml``;
+* where the paper case's time goes at rtol 1e-10: each kind of stage's time, with its count of
+  DOP853 steps or closed-form pieces;
 * what ``simulate()`` costs above the engine (``bench_simulate.py``, run from here);
 * the first ``softfall paper`` of a fresh install: a fresh process with an empty compile cache,
   compile and report together, wall time, beside the same with the cache warm.
@@ -73,6 +75,48 @@ def paper_seconds(cache_dir):
         return time.perf_counter() - start
 
 
+def stage_breakdown(scenario, rounds=300):
+    """{kind of stage: (seconds, stages, steps or pieces)} of one run of `scenario`, the engine
+    carried by its driver's ``advance`` from Python, one stage a call, each call timed (the least
+    of `rounds` runs: a shared machine's noise only adds) less the least cost of a call (of a
+    compiled function of the same arrays that does nothing)."""
+    from numba import njit
+
+    from softfall.engine import driver, layout
+    from softfall.fast import FALL_FIELDS, SAMPLE_FIELDS, load_engine, parameters_of, quadrature
+
+    nothing = njit(lambda p, nodes, weights, falls, samples, state, y, work: None)
+    load_engine()
+    names = {layout.SINKAGE: "sinkage", layout.ELASTIC: "elastic", layout.DWELL: "dwell"}
+    row = parameters_of(scenario)
+    nodes, weights = quadrature(scenario.soil.n, scenario.options.force_law)
+    falls = np.full((scenario.run.max_falls, len(FALL_FIELDS)), np.nan)
+    samples = np.empty((0, len(SAMPLE_FIELDS)))
+    spent, calls, kinds, steps = [], [], [], []
+    for _ in range(rounds):
+        state, y = np.zeros(layout.STATE_SIZE), np.zeros(6)
+        work = np.zeros((layout.WORK_ROWS, 6))
+        driver.start_case(row, falls, state, y, work)
+        start = time.perf_counter()
+        nothing(row, nodes, weights, falls, samples, state, y, work)
+        calls.append(time.perf_counter() - start)
+        times = []
+        while state[layout.S_STAGE] != layout.DONE:
+            stage, before = int(state[layout.S_STAGE]), state[layout.S_STEPS]
+            start = time.perf_counter()
+            driver.advance(row, nodes, weights, falls, samples, state, y, work)
+            times.append(time.perf_counter() - start)
+            if len(spent) == 0:
+                kinds.append(names.get(stage, "flight"))
+                steps.append(state[layout.S_STEPS] - before)
+        spent.append(times)
+    least = np.min(np.array(spent), axis=0) - min(calls)
+    return {kind: (sum(t for t, k in zip(least, kinds, strict=True) if k == kind),
+                   kinds.count(kind),
+                   int(sum(n for n, k in zip(steps, kinds, strict=True) if k == kind)))
+            for kind in dict.fromkeys(kinds)}
+
+
 def worst_error(result, truth):
     return max(float(np.nanmax(np.abs(result[c] - truth[c]) / np.abs(truth[c])))
                for c in ("sinkage_max [m]", "force_max [N]", "work_soil [J]"))
@@ -133,6 +177,12 @@ def main():
             print(f"  rtol {rtol:g}, {name:<26} {rates[0]:>8,.0f} (1 thread) {rates[1]:>8,.0f} "
                   f"({cores} threads)")
 
+    print("\nwhere the paper case's time goes at rtol 1e-10 (the engine carried stage by stage, "
+          "each timed: least of 300, less a call's cost)")
+    for kind, (seconds, stages, steps) in stage_breakdown(with_rtol(base, 1e-10)).items():
+        unit = "DOP853 steps" if kind in ("sinkage", "elastic") else "closed-form pieces"
+        print(f"  {kind:<8} {seconds * 1e6:>6.1f} us in {stages:>3} stages, {steps:>4} {unit} "
+              f"({seconds / steps * 1e9:.0f} ns each)")
 
     print()
     sys.path.insert(0, str(Path(__file__).resolve().parent))
