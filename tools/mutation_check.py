@@ -19,7 +19,7 @@ through Eqs. 13-14 and 31. Also the model's rules: gravity scaling, dwell, rest,
 its raising rule, plastic memory.
 
 A mutation of the equations (``src/softfall/equations.py``, written once for both engines) or
-of the fast engine (``src/softfall/engine/``) recompiles the engine, one to two minutes; the
+of the fast engine (``src/softfall/engine/``) recompiles the engine, about 15 s; the
 others share one compiled, unmutated engine. Not part of CI; run it before changing the tests
 that guard the physics. Exit status 1 if any mutation survived or a run went wrong.
 """
@@ -42,8 +42,7 @@ REFERENCE, EQUATIONS = "src/softfall/simulate.py", "src/softfall/equations.py"
 ENGINE = "src/softfall/engine/"
 STAGES, EVENTS = ENGINE + "stages.py", ENGINE + "events.py"
 DOP853, CLOSED_FORMS = ENGINE + "dop853.py", ENGINE + "closed_forms.py"
-PLATE, FIT, RESULTS = "src/softfall/pressure_sinkage.py", "src/softfall/fit.py", \
-    "src/softfall/results.py"
+PLATE, FIT = "src/softfall/pressure_sinkage.py", "src/softfall/fit.py"
 
 #: Test files run for each kind of mutation, the purpose-written checks first.
 THROUGH_SIMULATION = ["tests/test_physics_checks.py", "tests/test_simulate.py"]
@@ -209,8 +208,8 @@ MUTATIONS = [
          'if self.memory in ("reset", "plastic"):\n            self.surface = y[1]', 1)],
        THROUGH_SIMULATION),
     _m("eq32-triangle-half", "Eq. 32: F_max z_m / 2 -> F_max z_m",
-       [(RESULTS, 'table["work_triangle"] = 0.5 * table["force_max"]',
-         'table["work_triangle"] = 1.0 * table["force_max"]', 1)], THROUGH_SIMULATION),
+       [(EQUATIONS, "return 0.5 * force_max * (sinkage_max - sinkage_touch)",
+         "return 1.0 * force_max * (sinkage_max - sinkage_touch)", 1)], THROUGH_SIMULATION),
     # --- plate models and fits ---------------------------------------------------------------
     _m("eq1-exponent", "Eq. 1: k z^n -> k z^(n+1)",
        [(PLATE, "return k * np.power(z, n)\n", "return k * np.power(z, n + 1)\n", 1)],

@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from . import fast
+from .equations import triangle_work
 from .errors import SoftfallInputError
 from .results import FALL_COLUMNS, LONG_NAMES
 from .rules import RULES, check_table_size
@@ -198,8 +199,8 @@ def batch_dataset(cases, falls, summary):
     end = np.where(np.arange(falls.shape[1])[None, :] + 1 < recorded[:, None],
                    np.roll(start, -1, axis=1), summary[:, 5:6])
     values["work_soil"] = np.where(in_run, end - start, np.nan)
-    values["work_triangle"] = 0.5 * values["force_max"] * (values["sinkage_max"]
-                                                           - values["sinkage_touch"])
+    values["work_triangle"] = triangle_work(values["force_max"], values["sinkage_max"],
+                                            values["sinkage_touch"])
     values["work_ratio"] = values["work_soil"] / values["work_triangle"]
     values["dwell_time"] = values["dwell_end"] - values["dwell_start"]
     data = {}

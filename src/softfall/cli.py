@@ -136,7 +136,7 @@ def load_fast_engine() -> None:
     when the output is not a terminal: a newcomer should not wait on a silent command)."""
     from .fast import load_engine
 
-    with errors.status("loading the fast engine"):
+    with errors.status("loading the fast engine (compiling it, the first time)"):
         load_engine(announce=lambda line: errors.print(line, highlight=False))
 
 

@@ -134,6 +134,13 @@ def triangular_force(sinkage, k_z, n):
     return k_z * power(sinkage, n + 0.5)
 
 
+def triangle_work(force_max, sinkage_max, sinkage_touch):
+    """Eq. (32): a fall's work of the normal force taken as the triangle of a force rising
+    linearly from the touch to F_max at the deepest point, ``F_max (z_max - z_touch) / 2`` [J]
+    (the exact work, the integral of F ds, is reported beside it)."""
+    return 0.5 * force_max * (sinkage_max - sinkage_touch)
+
+
 def triangular_exact_force(sinkage, theta_1, width, pressure_coefficient, n):
     r"""Eq. (17) without the small-angle step: :math:`F = 2 b S_m s / \theta_1` [N] with
     :math:`S_m = K s^n` (``r b S_m 2 (1 - \cos\theta_1)/\theta_1``, ``1 - \cos\theta_1 = s/r``);

@@ -29,9 +29,9 @@ core is the package :mod:`softfall.engine`, in its parts; this module is its Pyt
 a scenario as a row, the checks before a run, its errors, and the result of one run.
 """
 
-import functools
 import math
 import sys
+import threading
 import time
 
 import numpy as np
@@ -59,26 +59,42 @@ from .engine.layout import (  # noqa: F401 (the engine's layout, used through th
 
 
 def engine_is_compiled() -> bool:
-    """Whether the compiled engine is on disk already (else :func:`load_engine` compiles it)."""
+    """Whether the compiled engine is on disk already (else :func:`load_engine` compiles it);
+    with numba's compiler switched off (``NUMBA_DISABLE_JIT=1``, for debugging), there is
+    nothing to compile."""
+    from numba import config
+
     from .engine.cache import is_cached
 
-    return is_cached(simulate_rows) and is_cached(simulate_case)
+    return bool(config.DISABLE_JIT) or (is_cached(simulate_rows) and is_cached(simulate_case))
 
 
 #: What a first run says while it compiles the engine.
-COMPILING = "compiling the fast engine (once after installing: about 20 s) ..."
+COMPILING = "compiling the fast engine (once after installing: about 15 s) ..."
 
 
 def _to_stderr(line: str) -> None:
     print(f"softfall: {line}", file=sys.stderr, flush=True)
 
 
-@functools.cache
+_LOADING, _LOADED = threading.Lock(), threading.Event()
+
+
 def load_engine(announce=_to_stderr) -> None:
-    """Load the compiled engine from the disk cache, once a process, by running a few
-    microseconds of the bundled paper scenario. The first time after installing, it compiles
-    it (:func:`softfall.engine.cache.compile_stages`: its stages in two processes at once, then
-    the driver; about 15 s) and says so by `announce` (a line to stderr; None: nothing)."""
+    """Load the compiled engine from the disk cache, once a process (threads wait for the
+    first), by running a few microseconds of the bundled paper scenario. The first time after
+    installing, it compiles it (:func:`softfall.engine.cache.compile_stages`: its stages in two
+    processes at once, then the driver; about 15 s) and says so by `announce` (a line to
+    stderr; None: nothing)."""
+    if _LOADED.is_set():
+        return
+    with _LOADING:
+        if not _LOADED.is_set():
+            _load_engine(announce)
+            _LOADED.set()
+
+
+def _load_engine(announce) -> None:
     from pathlib import Path
 
     from .engine.cache import compile_stages

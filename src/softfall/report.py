@@ -158,8 +158,9 @@ def png_bytes(figure) -> bytes:
 
 
 def svg_bytes(figure) -> bytes:
-    """The figure as SVG, in the layout its PNG was drawn in: laid out again at the SVG's 72
-    dpi, its axes would move by under 0.2 % of the figure, for a quarter of the SVG's time."""
+    """The figure as SVG, in the layout its PNG (:func:`png_bytes`, drawn first) was drawn in:
+    laid out again at the SVG's 72 dpi, its axes would move by under 0.2 % of the figure, for a
+    quarter of the SVG's time. (The figure keeps that layout from then on.)"""
     figure.set_layout_engine("none")
     buffer = io.BytesIO()
     figure.savefig(buffer, format="svg")

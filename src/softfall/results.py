@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pandas as pd
 
+from .equations import triangle_work
 from .outputs import prepare_outputs, write_set
 from .units import split_key
 
@@ -297,7 +298,8 @@ class EngineRecords:
         falls, soil_work = self.falls, self.samples["soil_work"]
         start = np.asarray(falls["work_soil_start"], dtype=float)
         work_soil = np.append(start[1:], soil_work[-1]) - start
-        work_triangle = 0.5 * falls["force_max"] * (falls["sinkage_max"] - falls["sinkage_touch"])
+        work_triangle = triangle_work(falls["force_max"], falls["sinkage_max"],
+                                      falls["sinkage_touch"])
         columns = {**falls, "fall": np.asarray(falls["fall"]).astype(int),
                    "work_soil": work_soil, "work_triangle": work_triangle,
                    "work_ratio": work_soil / work_triangle,

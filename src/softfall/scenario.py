@@ -295,7 +295,6 @@ def load_scenario(path: str | os.PathLike) -> Scenario:
     return scenario_from_dict(data, path.parent, name=path.stem)
 
 
-
 def spec_base(spec: dict, path: Path, where: str, known: set[str],
               why=lambda key: "") -> Scenario:
     """The base scenario of a sweep or study spec read from `path`, once the spec's fields are
@@ -310,6 +309,7 @@ def spec_base(spec: dict, path: Path, where: str, known: set[str],
         raise SoftfallInputError(f"{where}: scenario = {scenario!r}: must be the path of the "
                                  "base scenario (a string)")
     return load_scenario(path.parent / scenario)
+
 
 # --- writing TOML ----------------------------------------------------------------------------
 

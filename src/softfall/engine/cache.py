@@ -10,7 +10,6 @@ comes before any compiled code is loaded.
 A compile on an empty cache runs in parts, two at once (:func:`compile_stages`)."""
 
 import hashlib
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -55,7 +54,10 @@ def parts():
     integrated stages, with DOP853 and the force law; flight, dwell and a case's start), each
     as (function, argument types, fixed) in the order to compile them. A fixed function is
     compiled for those types alone: called with constants, numba would otherwise compile a
-    variant for each (the root finder took seven)."""
+    variant for each (the root finder took seven). What both parts call (the root finder, the
+    force law, the equations) is compiled in both, into the same cache files: numba writes its
+    index without a lock, which is safe only because both write the same entries (the same
+    argument types), so a helper shared by the parts must be called alike in both."""
     from . import contact, dop853, driver, events, records, stages
 
     root = (events.root, events.ROOT_TYPES, True)
@@ -63,6 +65,7 @@ def parts():
              (stages.sinkage_stage, stages.STAGE_TYPES, False),
              (stages.elastic_stage, stages.STAGE_TYPES, False)],
             [root, (contact.soil_of_fall, contact.SOIL_OF_FALL_TYPES, True),
+             (contact.shortest_periods, contact.SHORTEST_PERIODS_TYPES, False),
              (records.interior_samples, records.INTERIOR_SAMPLES_TYPES, True),
              (stages.flight_leg, stages.FLIGHT_LEG_TYPES, True),
              (stages.flight_stage, stages.STAGE_TYPES, False),
@@ -83,24 +86,29 @@ def compile_stages() -> None:
     """Compile the engine's stages into the disk cache, where the machine has two cores in two
     processes at once (part 1 of :func:`parts` in a child process; numba compiles under a
     lock, so threads would not help): the driver, compiled next, then finds them there. On two
-    cores the whole compile takes ~15 s instead of ~23 s. If the child fails, this process
-    compiles its part after its own."""
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    if (cores or 1) < 2:
+    cores the whole compile takes ~15 s instead of ~23 s. If the child fails (its error is
+    shown), this process compiles its part after its own; Ctrl-C stops both."""
+    from ..batch import available_cores
+
+    if available_cores() < 2:
         compile_part(0)
         compile_part(1)
         return
-    source_root = str(Path(__file__).resolve().parents[2])  # the softfall this process runs
-    path = os.pathsep.join(filter(None, [source_root, os.environ.get("PYTHONPATH")]))
-    child = subprocess.Popen(
-        [sys.executable, "-c", "from softfall.engine import cache; cache.compile_part(1)"],
-        env=dict(os.environ, PYTHONPATH=path), stdin=subprocess.DEVNULL,
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    # the child runs this very file's engine: -P keeps the working folder off its path, and
+    # the folder holding this softfall goes last (ahead of the standard library, a site folder
+    # could shadow it); if another softfall comes first, the child stops at once
+    root, here = str(Path(__file__).resolve().parents[2]), str(Path(__file__).resolve())
+    code = (f"import sys, pathlib; sys.path.append({root!r}); from softfall.engine import cache; "
+            f"sys.exit(3) if str(pathlib.Path(cache.__file__).resolve()) != {here!r} "
+            "else cache.compile_part(1)")
+    child = subprocess.Popen([sys.executable, "-P", "-c", code], stdin=subprocess.DEVNULL,
+                             stdout=subprocess.DEVNULL)
     try:
         compile_part(0)
-    except BaseException:  # (Ctrl-C too: the child stops with this process)
+        failed = child.wait() != 0
+    except BaseException:  # (Ctrl-C too)
         child.kill()
         child.wait()
         raise
-    if child.wait() != 0:
+    if failed:
         compile_part(1)

@@ -4,10 +4,11 @@ law, Wong's unloading line and the case's shortest natural period. The equations
 
 import math
 
+import numpy as np
 from numba import njit, types
 
 from ..equations import DENSITY_LAW_RANGE, compiled
-from .layout import CALLED, COMPILED, INLINED, S_DENSITY, SINKAGE, VECTOR
+from .layout import CALLED, COMPILED, INLINED, S_DENSITY, SINKAGE, TABLE, VECTOR
 
 DENSITY_LOW, DENSITY_HIGH = DENSITY_LAW_RANGE
 # the equations, compiled (numba resolves a global function, not a namespace's attribute)
@@ -55,11 +56,16 @@ def shortest_period(p, k_z):
     return 2.0 * math.pi / math.sqrt(max(omega_squared, tangent / m_us))
 
 
+#: shortest_periods' argument types (see softfall.engine.cache.parts)
+SHORTEST_PERIODS_TYPES = (TABLE, VECTOR)
+
+
 @njit(**COMPILED)
 def shortest_periods(parameters, out):
     """:func:`shortest_period` of each row of `parameters`, at its first fall's soil."""
     for case in range(parameters.shape[0]):
-        out[case] = shortest_period(parameters[case], soil_of_fall(parameters[case], 1)[6])
+        first = np.int64(1)  # (typed: a literal would compile a variant of soil_of_fall)
+        out[case] = shortest_period(parameters[case], soil_of_fall(parameters[case], first)[6])
 
 
 def _law_force(law, s, radius, width, n, pressure_coefficient, k_z, nodes, weights):

@@ -65,11 +65,12 @@ WORK_ROWS = 31
 #: rounding instead of two, where the CPU has it): each stage of a step waits on the last, and
 #: this shortens the wait (~9% a case).
 COMPILED = dict(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
-#: The engine's functions that take arrays run without numba's reference counting: they
-#: allocate nothing (the case's arrays are made once, by the driver), and every array passed
-#: to a function otherwise costs an atomic reference count at each call, a third of a run's
-#: time (and contended between threads, whose cases' parameter rows share one array). Each is
-#: compiled once and called; LLVM inlines the small ones where they are used.
+#: The stages and the helpers they call at each step or piece run without numba's reference
+#: counting: they allocate nothing (the case's arrays are made once, by the driver), and every
+#: array passed to a function otherwise costs an atomic reference count at each call, a third
+#: of a run's time (and contended between threads, whose cases' parameter rows share one
+#: array). Each is compiled once and called; LLVM inlines the small ones where they are used.
+#: (The driver, which allocates, and what runs once a stage or an event keep COMPILED.)
 CALLED = dict(COMPILED, _nrt=False)
 #: The hot path is inlined by numba itself (a step's right-hand side with its force law, the
 #: dense output, the events and samples of each step): as calls, each would pass its arrays
@@ -78,8 +79,7 @@ CALLED = dict(COMPILED, _nrt=False)
 #: the compile ~6 s longer).
 INLINED = dict(COMPILED, inline="always")
 #: The array types of the engine (C-contiguous vectors and tables of float64), for the
-#: signatures given to the functions called with constants: without one, numba compiles a
-#: variant for each constant it is called with (the root finder took seven).
+#: argument types its compile plan gives (softfall.engine.cache.parts).
 VECTOR, TABLE = types.float64[::1], types.float64[:, ::1]
 
 #: Most integration steps and closed-form pieces a case may take: a guard, far above what a
