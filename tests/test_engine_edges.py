@@ -52,12 +52,16 @@ def test_a_hop_of_half_a_micrometre_is_seen_by_both_engines():
     def lands(t, y):
         return y[1] - state[1]
 
-    lands.terminal, lands.direction = True, 1
+    def apex(t, y):
+        return y[3]
+
+    lands.terminal, lands.direction, apex.direction = True, 1, 1
     flight = solve_ivp(free, (0.0, 0.01), state, method="DOP853", rtol=1e-12, atol=1e-15,
-                       events=lands, first_step=1e-7)
+                       events=(lands, apex), first_step=1e-7)
     assert flight.status == 1 and flight.t_events[0][0] > 1e-4  # lands after a real flight
     assert lift + flight.t_events[0][0] == pytest.approx(touches[hop], abs=1e-8)
-    assert 0.3e-6 < state[1] - flight.y[1].min() < 1e-6  # the hop's height: half a micrometre
+    # the hop's height at its apex (the wheel's speed turning down): half a micrometre
+    assert 0.4e-6 < state[1] - flight.y_events[1][0][1] < 0.7e-6
 
 
 def corner_scenarios(count, seed):

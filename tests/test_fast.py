@@ -261,6 +261,75 @@ def test_turns_of_the_load_in_dwell(paper, damping_ratio, stretch, speed):
     np.testing.assert_allclose(turns, expected, rtol=0, atol=1e-8 / omega)
 
 
+@pytest.mark.parametrize("damping_ratio", [0.0, 0.04, 0.7, 0.999, 1.0, 1.5, 4.0])
+@pytest.mark.parametrize(("stretch", "relative_speed"), [(0.003, 0.4), (-0.01, -0.1),
+                                                         (0.0, 0.25)])
+def test_turns_of_the_wheel_acceleration_in_flight(paper, damping_ratio, stretch,
+                                                   relative_speed):
+    # A flight is cut at the zeros of the wheel's jerk, in closed form. Second method: both
+    # masses' equations (Eqs. 25-26, F = 0) integrated by solve_ivp at rtol 1e-12, the turns as
+    # its events on the wheel's jerk (k_s x' + c_s x'') / m_us; times agree to 1e-8 of 1/omega
+    # (the integration's error, far above the closed form's rounding) over 20/omega, or until
+    # the oscillation has decayed a thousandfold (then the integration's absolute error in the
+    # jerk moves its zeros by more).
+    from softfall.engine.closed_forms import flight_turns
+    from softfall.fast import P, parameters_of
+
+    row = parameters_of(paper)
+    m_s, m_us = row[P["sprung_mass"]], row[P["unsprung_mass"]]
+    k_s, g = row[P["suspension_stiffness"]], row[P["gravity"]]
+    reduced = m_s * m_us / (m_s + m_us)
+    c_s = row[P["suspension_damping"]] = 2.0 * damping_ratio * np.sqrt(k_s * reduced)
+    y = np.array([stretch, 0.0, -1.0 + relative_speed, -1.0, 0.0, 0.0])
+    first, spacing = flight_turns(y, row)
+    omega = np.sqrt(k_s / reduced)
+    horizon = min(20.0, np.log(1e3) / max(damping_ratio, 1e-9)) / omega
+
+    def rates(t, state):
+        spring = k_s * (state[0] - state[1]) + c_s * (state[2] - state[3])
+        return [state[2], state[3], g - spring / m_s, g + spring / m_us]
+
+    def jerk(t, state):
+        relative_acceleration = rates(t, state)[2] - rates(t, state)[3]
+        return (k_s * (state[2] - state[3]) + c_s * relative_acceleration) / m_us
+
+    solution = solve_ivp(rates, (0.0, horizon), y[:4], method="DOP853", rtol=1e-12,
+                         atol=1e-15, events=jerk)
+    expected = solution.t_events[0]
+    expected = expected[expected > 1e-9 / omega]  # a turn at the start is not one ahead
+    turns, turn = [], first
+    while turn < horizon:  # as the engine cuts a flight, from turn to turn
+        turns.append(turn)
+        turn += spacing
+    assert len(turns) == len(expected)
+    np.testing.assert_allclose(turns, expected, rtol=0, atol=1e-8 / omega)
+
+
+def test_a_flight_piece_left_whole_holds_one_zero_of_the_speed_at_most():
+    # A flight piece in which the wheel's acceleration is monotone is cut at the acceleration's
+    # zero only where the speed might cross zero twice (may_cross_twice). Second method: 20,000
+    # random pieces, each a monotone acceleration from a_a to a_b (a power law of time), the
+    # speed integrated in closed form and sampled at 2,001 points; wherever the rule leaves a
+    # piece whole, its speed changes sign at most once.
+    from softfall.engine.stages import may_cross_twice
+
+    rng = np.random.default_rng(11)
+    count = 20_000
+    a_a, a_b = rng.uniform(-30.0, 30.0, (2, count))
+    shape, length = rng.uniform(0.2, 5.0, count), 10 ** rng.uniform(-4, -1, count)
+    v_a = rng.uniform(-20.0, 20.0, count) * length  # (speeds the acceleration can turn)
+    u = np.linspace(0.0, 1.0, 2_001)[None, :]
+    speed = v_a[:, None] + length[:, None] * (
+        a_a[:, None] * u + (a_b - a_a)[:, None] * u ** (shape[:, None] + 1.0)
+        / (shape[:, None] + 1.0))
+    changes = np.count_nonzero(np.diff(np.sign(speed), axis=1), axis=1)
+    whole = np.array([not may_cross_twice(v_a[i], speed[i, -1], a_a[i], a_b[i], length[i])
+                      for i in range(count)])
+    assert np.count_nonzero(changes >= 2) > 200  # the pieces the rule must cut occur
+    assert np.all(changes[whole] <= 1)
+    assert np.count_nonzero(whole) > 0.5 * count  # and most are left whole
+
+
 def test_slope_of_the_dense_output():
     # Newton's method on the dense output uses its derivative in theta; second method: central
     # differences of the output itself (a degree-7 polynomial in theta: with a step of 1e-5 the

@@ -19,9 +19,10 @@ What differs from the reference engine is only how the equations are solved:
 * closed-form stages are searched in pieces that can hold at most one crossing of each
   boundary: in dwell, from turn to turn of the load (the load's rate solves the sprung mass's
   oscillator equation, so its zeros are in closed form, half a damped period apart); in
-  flight, pieces certified to hold at most one zero of the wheel's velocity, by the
-  oscillator's energy bounds: while the velocity keeps its sign, or its acceleration does (then
-  its ends show every crossing).
+  flight, pieces in which the wheel's velocity is monotone or turns back at most once without
+  reaching zero, so that it has at most one zero: from turn to turn of its acceleration (the
+  zeros of its jerk, a derivative of the suspension's oscillator, in closed form), cut at the
+  acceleration's zero between them where the velocity might cross zero twice.
 
 One case is one call of :func:`simulate_case` on a row of parameters (:data:`PARAMETERS`);
 :func:`simulate_rows` runs many rows without the GIL, for threads to share out. The compiled

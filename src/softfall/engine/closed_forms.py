@@ -1,17 +1,12 @@
 """The stages the fast engine solves in closed form: flight (both masses airborne) and dwell
-(the wheel held by the soil), with the bounds that cut them into pieces in which no event can
-be stepped over."""
+(the wheel held by the soil), and the turns that cut them into pieces in which no event can be
+stepped over."""
 
 import math
 
 from numba import njit
 
 from .layout import CALLED
-
-#: Flight pieces are certified to show every event at their ends (:func:`flight_piece`), but
-#: no shorter than this fraction of a twentieth of the suspension's period: where the wheel's
-#: speed and acceleration both vanish at once, a hop shorter than that may pass unseen.
-SHORTEST_PIECE = 1e-6
 
 
 @njit(**CALLED)
@@ -98,69 +93,82 @@ def held_load_rates(y, p):
 
 
 @njit(**CALLED)
-def load_turns(y, p):
-    """Turns of the load in a dwell that starts at y: (the first after the start, the spacing of
-    the next ones; inf: none).
+def oscillator_zeros(value, rate, alpha, omega_squared):
+    """Zeros of a solution R of R'' + 2 alpha R' + omega^2 R = 0 with R(0) = `value`, R'(0) =
+    `rate`: (the first after 0, the spacing of the next ones; inf: none).
 
-    The load's rate R = k_s v_s + c_s a_s is a combination of the sprung mass's oscillator state
-    (Eq. 25 with v_us = 0), so it solves the same equation: R(t) = e^(-alpha t) [R_0 C + (R_0' +
-    alpha R_0) S] (as in :func:`oscillator`), whose zeros are in closed form: half a damped
-    period apart, or at most one when overdamped.
+    R(t) = e^(-alpha t) [R_0 C + (R_0' + alpha R_0) S] (as in :func:`oscillator`), whose zeros
+    are in closed form: half a damped period apart, or at most one when overdamped.
     """
-    alpha = p[3] / (2.0 * p[0])
-    difference = p[2] / p[0] - alpha * alpha
-    rate, rate_rate = held_load_rates(y, p)
-    growth = rate_rate + alpha * rate
+    difference = omega_squared - alpha * alpha
+    growth = rate + alpha * value
     # zeros where tan(beta t) = x (overdamped: tanh), x = -R_0 beta / growth; so written, nothing
     # cancels near critical damping (as beta -> 0 both tend to the linear t = -R_0 / growth)
     beta = math.sqrt(abs(difference))
-    x = 0.0 if rate == 0.0 else -rate * beta / growth  # (growth 0: x infinite, a quarter turn)
+    x = 0.0 if value == 0.0 else -value * beta / growth  # (growth 0: x infinite, a quarter turn)
     if difference > 0.0:  # the first positive root of tan; one at the start is not a turn
         return (math.atan(x) + (math.pi if x <= 0.0 else 0.0)) / beta, math.pi / beta
     if difference < 0.0:
         return (math.atanh(x) / beta if 0.0 < x < 1.0 else math.inf), math.inf
-    first = -rate / growth if rate != 0.0 else 0.0
+    first = -value / growth if value != 0.0 else 0.0
     return (first if first > 0.0 else math.inf), math.inf
 
 
 @njit(**CALLED)
-def flight_piece(y, p, touch_depth, shortest):
-    """Length [s] of a flight piece from y certified to hold at most one zero of the wheel's
-    velocity v_us, so that its ends show every event (the apex; the touch at `touch_depth`, or
-    a lowest point above it); at least SHORTEST_PIECE of `shortest`, a twentieth of the
-    suspension's period.
+def load_turns(y, p):
+    """Turns of the load in a dwell that starts at y: (the first after the start, the spacing of
+    the next ones; inf: none). The load's rate R = k_s v_s + c_s a_s is a combination of the
+    sprung mass's oscillator state (Eq. 25 with v_us = 0), so it solves the same equation
+    (:func:`oscillator_zeros`)."""
+    rate, rate_rate = held_load_rates(y, p)
+    return oscillator_zeros(rate, rate_rate, p[3] / (2.0 * p[0]), p[2] / p[0])
 
-    The argument: the suspension's relative motion (x, w) is a damped oscillator (Eqs. 25-26 with
-    F = 0) whose energy E only decays, so |w| <= `speed` = sqrt(2E/mu) and |w'|, |w''| are
-    likewise bounded, which bounds |a_us'| by `change`. The wheel's speed is the centre of mass's,
-    g t + const, less m_s/M w. Either the centre's speed stays farther than `swing` = m_s/M
-    `speed` from 0 (v_us keeps its sign: the piece may run until the wheel must have touched,
-    since |x| <= amplitude puts it within m_s/M amplitude of the freely falling centre; not to
-    t_end, which would make the touch's root depend on it); or a_us keeps its sign for
-    |a_us| / change (v_us is monotone); or v_us keeps its sign while |v_us| - |a_us| t -
-    change t^2 / 2 > 0. (A twentieth of a period, the bound before, let a hop of 0.5 um and
-    0.7 ms in and out of the rut pass between a piece's ends.)
+
+@njit(**CALLED)
+def flight_jerk(y, p):
+    """The wheel's jerk in flight, the rate of :func:`flight_acceleration`: (k_s x' + c_s x'')
+    / m_us with the suspension's x'' = -(k_s x + c_s x') (1/m_s + 1/m_us) (Eqs. 25-26, F = 0)."""
+    x, w = y[0] - y[1], y[2] - y[3]
+    relative_acceleration = -(p[2] * x + p[3] * w) * (1.0 / p[0] + 1.0 / p[1])
+    return (p[2] * w + p[3] * relative_acceleration) / p[1]
+
+
+@njit(**CALLED)
+def flight_turns(y, p):
+    """Turns of the wheel's acceleration in a flight that starts at y, the zeros of its jerk:
+    (the first after the start, their spacing; inf: none). The jerk is -m_s/M x''' of the
+    suspension's relative motion x, a damped oscillator (Eqs. 25-26 with F = 0) whose
+    derivatives solve its equation too (:func:`oscillator_zeros`)."""
+    m_s, m_us, k_s, c_s = p[0], p[1], p[2], p[3]
+    reduced = m_s * m_us / (m_s + m_us)
+    alpha, omega_squared = c_s / (2.0 * reduced), k_s / reduced
+    x1 = y[2] - y[3]
+    x2 = -2.0 * alpha * x1 - omega_squared * (y[0] - y[1])
+    x3 = -2.0 * alpha * x2 - omega_squared * x1
+    return oscillator_zeros(x3, -2.0 * alpha * x3 - omega_squared * x2, alpha, omega_squared)
+
+
+@njit(**CALLED)
+def flight_bound(y, p, touch_depth, rising):
+    """A time [s] from y by which a flight leg's event has certainly come: rising, the wheel's
+    highest point; falling, its touch at `touch_depth` (or a lowest point above it before).
+
+    The suspension's relative motion (x, x') is a damped oscillator (Eqs. 25-26 with F = 0)
+    whose energy E only decays, so |x'| <= sqrt(2E/mu) and |x| <= sqrt(2E/k_s). The wheel's
+    speed is the centre of mass's, v_c + g t, less m_s/M x', and its depth the centre's less
+    m_s/M x. Rising, it is past its highest point once v_c > m_s/M sqrt(2E/mu); falling, it
+    has touched once the centre, falling freely, is m_s/M sqrt(2E/k_s) below the touch depth.
     """
     m_s, m_us, k_s, g = p[0], p[1], p[2], p[4]
     total = m_s + m_us
     reduced = m_s * m_us / total
     relative = y[2] - y[3]
     energy = reduced * relative * relative + k_s * (y[0] - y[1]) ** 2  # 2E
-    speed = math.sqrt(energy / reduced)
-    swing = (1.0 + 1e-6) * m_s / total * speed
-    jerk = (k_s * speed + p[3] * math.sqrt(energy * (k_s + p[3] * p[3] / reduced))
-            / reduced) / reduced
     centre = (m_s * y[2] + m_us * y[3]) / total
-    if centre > swing or jerk == 0.0:  # (no oscillation: free fall with the body)
-        amplitude = math.sqrt(energy / k_s)
-        reach = max(touch_depth + m_s / total * amplitude - (m_s * y[0] + m_us * y[1]) / total,
-                    0.0)
-        root = math.sqrt(centre * centre + 2.0 * g * reach)
-        by_then = 2.0 * reach / (root + centre) if centre > 0.0 else (root - centre) / g
-        return max(shortest, (1.0 + 1e-6) * by_then)
-    piece = (-swing - centre) / g if centre < -swing else 0.0
-    change = (1.0 + 1e-6) * m_s / total * jerk
-    accel, velocity = abs(flight_acceleration(y, p)), abs(y[3])
-    spread = accel + math.sqrt(accel * accel + 2.0 * change * velocity)
-    return max(piece, accel / change, 2.0 * velocity / spread if spread > 0.0 else 0.0,
-               SHORTEST_PIECE * shortest)
+    if rising:
+        swing = (1.0 + 1e-6) * m_s / total * math.sqrt(energy / reduced)
+        return max(swing - centre, 0.0) / g
+    amplitude = (1.0 + 1e-6) * math.sqrt(energy / k_s)
+    reach = max(touch_depth + m_s / total * amplitude - (m_s * y[0] + m_us * y[1]) / total, 0.0)
+    root = math.sqrt(centre * centre + 2.0 * g * reach)
+    return 2.0 * reach / (root + centre) if centre > 0.0 else (root - centre) / g

@@ -5,15 +5,23 @@ import math
 
 from numba import njit, types
 
-from .closed_forms import dwell_state, flight_acceleration, flight_state, held_load_rates, load
+from .closed_forms import (
+    dwell_state,
+    flight_acceleration,
+    flight_jerk,
+    flight_state,
+    held_load_rates,
+    load,
+)
 from .dop853 import dense, dense_slope
 from .layout import CALLED, COMPILED, INLINED, TABLE, VECTOR
 
 #: Event kinds: the wheel's velocity (deepest point, apex), its depth relative to a level, the
 #: load on the soil relative to a level (pull-out; sinking again), the rest margins of dwell
 #: and of Wong's line; SPEED_TURN, the wheel's acceleration on the dense output (the slope of
-#: its speed there, whose zero is the least speed).
-WHEEL_SPEED, WHEEL_DEPTH, LOAD, DWELL_REST, LINE_REST, SPEED_TURN = 0, 1, 2, 3, 4, 6
+#: its speed there, whose zero is the least speed); WHEEL_ACCELERATION, the wheel's in flight
+#: (whose zeros cut a flight's pieces).
+WHEEL_SPEED, WHEEL_DEPTH, LOAD, DWELL_REST, LINE_REST, WHEEL_ACCELERATION, SPEED_TURN = range(7)
 #: Where a state comes from: a step's dense output, a dwell or a flight.
 ON_STEP, IN_DWELL, IN_FLIGHT = 0, 1, 2
 #: The value an event function is given at the start of a piece that starts on its boundary
@@ -30,6 +38,8 @@ def event_value(kind, y, p, level, x_eq, rest):
         return y[1] - level
     if kind == LOAD:  # load on the soil minus `level` (0: pull-out; F_max: sinks again)
         return load(y, p) - level
+    if kind == WHEEL_ACCELERATION:
+        return flight_acceleration(y, p)
     if kind == DWELL_REST:  # Cauchy-Schwarz bound on the sprung mass's oscillation
         energy = 0.5 * p[0] * y[2] ** 2 + 0.5 * p[2] * (y[0] - y[1] - x_eq) ** 2
         bound = math.sqrt(2.0 * energy * (p[2] + p[3] ** 2 / p[0]))
@@ -49,6 +59,8 @@ def event_slope(mode, kind, y, p):
         return flight_acceleration(y, p)
     if mode == IN_FLIGHT and kind == WHEEL_DEPTH:
         return y[3]
+    if mode == IN_FLIGHT and kind == WHEEL_ACCELERATION:
+        return flight_jerk(y, p)
     if mode == IN_DWELL and kind == LOAD:
         return held_load_rates(y, p)[0]
     return math.nan

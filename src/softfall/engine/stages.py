@@ -7,7 +7,15 @@ import math
 
 from numba import njit, types
 
-from .closed_forms import dwell_state, flight_piece, flight_state, load, load_turns
+from .closed_forms import (
+    dwell_state,
+    flight_acceleration,
+    flight_bound,
+    flight_state,
+    flight_turns,
+    load,
+    load_turns,
+)
 from .contact import law_force, line_force, soil_of_fall, store_soil, unloading_line
 from .dop853 import dense, dense_rows, inverse_eighth_root, next_step, rhs, step
 from .dop853_tables import EXTENDED, STAGES
@@ -20,6 +28,7 @@ from .events import (
     ON_STEP,
     SPEED_TURN,
     STAND_IN,
+    WHEEL_ACCELERATION,
     WHEEL_DEPTH,
     WHEEL_SPEED,
     crossed,
@@ -426,15 +435,41 @@ def dwell_stage(p, nodes, weights, falls, samples, state, y, work):
         state[S_STAGE] = SINKAGE if fired == 1 else PULL_OUT
 
 
+@njit(**CALLED)
+def may_cross_twice(v_a, v_b, a_a, a_b, length):
+    """Whether the wheel's speed may cross zero twice in a flight piece of `length` [s] in which
+    its acceleration is monotone, from (v_a, a_a) to (v_b, a_b): only where the acceleration
+    changes sign (an extremum of the speed inside), the speed has the same sign at both ends and
+    the extremum may reach zero. With |a| <= |a_a| before the extremum and <= |a_b| after it, the
+    extremum is within |a_a| and |a_b| times the length of the ends' speeds."""
+    if not a_a * a_b < 0.0:
+        return False
+    if a_a < 0.0:  # a least speed inside
+        return v_a >= 0.0 and v_b >= 0.0 and max(v_a + a_a * length, v_b - a_b * length) <= 0.0
+    return v_a <= 0.0 and v_b <= 0.0 and min(v_a + a_a * length, v_b - a_b * length) >= 0.0
+
+
 #: flight_leg's argument types (see softfall.engine.cache.parts)
 FLIGHT_LEG_TYPES = (VECTOR, TABLE, VECTOR, VECTOR, TABLE, types.float64, types.boolean)
 
 
 @njit(**CALLED)
 def flight_leg(p, samples, state, y, work, touch_depth, rising):
-    """One leg of a flight (closed form) in certified pieces (:func:`flight_piece`): rising, to
-    the wheel's highest point (returns 0); falling, to the touch at `touch_depth` (0) or a
-    lowest point above it (1). -1: t_end, or the step budget ran out."""
+    """One leg of a flight (closed form): rising, to the wheel's highest point (returns 0);
+    falling, to the touch at `touch_depth` (0) or a lowest point above it (1). -1: t_end, or
+    the step budget ran out.
+
+    The leg is cut into pieces in which no event can be stepped over: at the turns of the
+    wheel's acceleration (the zeros of its jerk, in closed form: :func:`flight_turns`), and at
+    the acceleration's zero between them (at most one, as it is monotone there; found as a
+    root) where the speed might otherwise cross zero twice (:func:`may_cross_twice`). So the
+    speed has at most one zero in a piece, which the signs at the piece's ends show. While the
+    speed keeps its sign the depth is monotone and crosses the touch depth at most once; if the
+    speed's zero (a lowest point) is below the touch depth, the touch came before it and is
+    found there. The
+    pieces end too where the leg's event has certainly come (:func:`flight_bound`), so that no
+    root's bracket reaches t_end. (A twentieth of a period, the bound once, let a hop of 0.5 um
+    and 0.7 ms in and out of the rut pass between a piece's ends.)"""
     t, surface, count, impact = state[S_TIME], state[S_SURFACE], state[S_COUNT], state[S_IMPACT]
     e0, n_samples = state[S_E0], int(state[S_SAMPLES])
     needed, steps = int(state[S_NEEDED]), int(state[S_STEPS])
@@ -446,13 +481,25 @@ def flight_leg(p, samples, state, y, work, touch_depth, rising):
     t0, ta, fired = t, 0.0, -1
     for i in range(6):
         y_start[i] = y[i]
+    turn, turn_spacing = flight_turns(y, p)
+    bound = flight_bound(y, p, touch_depth, rising)
+    accel_a = flight_acceleration(y, p)
     while fired < 0 and t0 + ta < t_end:
         steps += 1
         if steps > MAX_STEPS:
             state[S_ERROR] = STEP_BUDGET
             break
-        tb = min(ta + flight_piece(y, p, touch_depth, flight_step), t_end - t0)
+        tb = min(turn, bound if bound > ta else math.inf, t_end - t0)
         flight_state(tb, y_start, p, probe)
+        accel_b = flight_acceleration(probe, p)
+        if may_cross_twice(y[3], probe[3], accel_a, accel_b, tb - ta):
+            # the piece ends at the acceleration's zero, the speed's extremum
+            tb = root(IN_FLIGHT, ta, tb, accel_a, accel_b, y_start, rcont, p,
+                      WHEEL_ACCELERATION, 0.0, x_eq, rest, trial, 1e-15 * max(1.0, t0))
+            flight_state(tb, y_start, p, probe)
+            accel_b = flight_acceleration(probe, p)
+        elif tb == turn:
+            turn += turn_spacing
         best = 1e300
         for candidate in range(1 if rising else 2):
             if rising:
@@ -495,7 +542,7 @@ def flight_leg(p, samples, state, y, work, touch_depth, rising):
                            samples, n_samples)
         t = t0 + t_stop
         needed += 1
-        ta = t_stop
+        ta, accel_a = t_stop, accel_b
     state[S_TIME], state[S_SAMPLES], state[S_NEEDED], state[S_STEPS] = t, n_samples, needed, \
         steps
     return fired
