@@ -433,6 +433,14 @@ def test_dop853_tables_are_scipys():
     for name in ("A", "B", "E3", "E5", "D"):
         np.testing.assert_array_equal(getattr(dop853_tables, name),
                                       getattr(dop853_coefficients, name), err_msg=name)
+    # a step leaves out the zero weights: every weight it uses or leaves out is where it says
+    a, first = dop853_coefficients.A, dop853_tables.FIRST
+    for s in range(1, dop853_tables.STAGES + 1):
+        used = ({0} if s > 1 else set()) | set(range(first[s], s))
+        assert set(np.flatnonzero(a[s, :s])) == used, s
+    for name in ("B", "E3", "E5"):
+        assert set(np.flatnonzero(getattr(dop853_coefficients, name))) == set(
+            dop853_tables.WEIGHTED), name
 
 
 def test_batch_results_are_bitwise_the_same_whatever_the_threads_and_chunks(paper):

@@ -6,7 +6,7 @@ import math
 from numba import njit, types
 
 from .contact import stage_force
-from .dop853_tables import E3, E5, EXTENDED, STAGES, A, B, D
+from .dop853_tables import E3, E5, EXTENDED, FIRST, STAGES, WEIGHTED, A, B, D
 from .layout import CALLED, COMPILED, INLINED, TABLE, VECTOR
 
 #: The state is (z_s, z_us, v_s, v_us, soil work, damper work); the rates depend on the first
@@ -51,12 +51,16 @@ def step(y, h, p, mode, surface, pressure_coefficient, k_z, line, nodes, weights
     norm (<= 1: accept) and the force at its end (whose rates, FSAL, are row STAGES)."""
     # the stages in the order of one sum at a time (so bitwise the same), but the last stage's
     # rates are added from registers, not memory: each stage waits for the last, and this
-    # shortens the wait (a case ~14% quicker)
+    # shortens the wait (a case ~14% quicker); the weights that are zero are left out
     k0, k1, k2, k3 = stages[0, 0], stages[0, 1], stages[0, 2], stages[0, 3]
     z_s = z_us = end_force = 0.0
     for s in range(1, STAGES + 1):  # (the last, A's row STAGES = B, is y_new: FSAL)
         a0 = a1 = a2 = a3 = 0.0
-        for j in range(s - 1):
+        if s > 1:
+            c = A[s, 0]
+            a0, a1, a2, a3 = c * stages[0, 0], c * stages[0, 1], c * stages[0, 2], \
+                c * stages[0, 3]
+        for j in range(FIRST[s], s - 1):
             c = A[s, j]
             a0 += c * stages[j, 0]
             a1 += c * stages[j, 1]
@@ -70,13 +74,13 @@ def step(y, h, p, mode, surface, pressure_coefficient, k_z, line, nodes, weights
     y_new[0], y_new[1], y_new[2], y_new[3] = z_s, z_us, k0, k1
     for i in range(DYNAMIC, 6):
         acc = 0.0
-        for j in range(STAGES):
+        for j in WEIGHTED:
             acc += B[j] * stages[j, i]
         y_new[i] = y[i] + h * acc
     err5, err3 = 0.0, 0.0  # scipy's DOP853 error norm
     for i in range(6):
         acc5, acc3 = 0.0, 0.0
-        for j in range(STAGES + 1):
+        for j in WEIGHTED:
             acc5 += E5[j] * stages[j, i]
             acc3 += E3[j] * stages[j, i]
         scale = 1.0 / (atol[i] + rtol * max(abs(y[i]), abs(y_new[i])))

@@ -78,6 +78,12 @@ E5 = np.array((
         1.6643771824549864, -0.35032884874997366, 0.3341791187130175, 0.08192320648511571,
         -0.022355307863886294, 0.0
     ))
+#: Where a step's weights are not zero, so that it forms no zero products (its sums are the same,
+#: bitwise): row s of A (1 <= s <= STAGES) at column 0 and from column FIRST[s] to s - 1; B, E3
+#: and E5 at WEIGHTED.
+FIRST = np.array([0] + [1 + np.flatnonzero(A[s, 1:s])[0] if s > 1 else 1
+                        for s in range(1, STAGES + 1)])
+WEIGHTED = tuple(int(j) for j in np.flatnonzero(B))
 #: The dense output's interpolation weights (its polynomial's rows 4-7).
 D = np.array((
     (
