@@ -436,7 +436,7 @@ def test_dop853_tables_are_scipys():
     # a step leaves out the zero weights: every weight it uses or leaves out is where it says
     a, first = dop853_coefficients.A, dop853_tables.FIRST
     for s in range(1, dop853_tables.STAGES + 1):
-        used = ({0} if s > 1 else set()) | set(range(first[s], s))
+        used = ({0} if s > 1 else set()) | set(range(first[s], s - 1)) | {s - 1}
         assert set(np.flatnonzero(a[s, :s])) == used, s
     for name in ("B", "E3", "E5"):
         assert set(np.flatnonzero(getattr(dop853_coefficients, name))) == set(
