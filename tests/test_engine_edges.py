@@ -9,6 +9,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from softfall import Options, Rover, Run, Scenario, Wheel, get_soil, simulate
+from softfall import fast as fast_engine
 from softfall.errors import SoftfallInputError
 
 HOP = Scenario(
@@ -103,3 +104,84 @@ def test_engines_agree_in_the_stiff_corner():
             assert np.nanmax(np.abs(a - b) / scale) < 1e-6, (column, scenario)
         compared += 1
     assert compared >= 30
+
+
+def _random_flight_leg(rng, row):
+    """A flight leg from rest (v_us = 0: a lift-off or lowest point, rising; a highest point,
+    falling) with a random suspension (damping ratio 0, below 1, 1, up to 4), gravity and a
+    hop of 1e-7 to 1e-2 m; t_end far away (1e200 s), so that only the leg's pieces bound it."""
+    row = row.copy()
+    m_s, m_us, k_s = rng.uniform(5, 100), rng.uniform(1, 30), 10 ** rng.uniform(3, 6)
+    reduced = m_s * m_us / (m_s + m_us)
+    ratio = rng.choice([0.0, rng.uniform(0, 1), 1.0, rng.uniform(1, 4)])
+    g = rng.choice([1.62, 3.71, 9.81])
+    row[:5] = m_s, m_us, k_s, 2 * ratio * np.sqrt(k_s * reduced), g
+    row[fast_engine.P["t_end"]] = 1e200
+    omega = np.sqrt(k_s / reduced)
+    scale = 10 ** rng.uniform(-7, -2)
+    relative_speed = rng.normal() * scale * omega
+    # a stretch near the one that holds the wheel's weight, so that the wheel rises or falls
+    # slowly at first (from 1e-4 of the weight's acceleration on: nearer, the hop is rounding)
+    stretch = (-m_us * g - row[3] * relative_speed) / k_s * (
+        1 + rng.normal() * 10 ** rng.uniform(-4, 0))
+    y = np.array([stretch, 0.0, relative_speed, 0.0, 0.0, 0.0])
+    touch_depth = abs(rng.normal()) * scale * 10 ** rng.uniform(-3, 1) / omega
+    return row, y, touch_depth, omega
+
+
+def _free_flight(t, s, m_s, m_us, k_s, c_s, g):
+    """Eqs. (25-26) with no soil force, z down."""
+    spring = k_s * (s[0] - s[1]) + c_s * (s[2] - s[3])
+    return [s[2], s[3], g - spring / m_s, g + spring / m_us]
+
+
+def _first_event_of_integrated_flight(row, y, touch_depth, rising, horizon):
+    """(time, kind) of a flight leg's first event up to `horizon` (kind -1: none): the flight
+    by solve_ivp at rtol 1e-12, sampled at 20,001 points, the first sign change refined by
+    brentq on the dense output."""
+    from scipy.optimize import brentq
+
+    flight = solve_ivp(_free_flight, (0.0, horizon), y[:4], method="DOP853", rtol=1e-12,
+                       atol=1e-18, dense_output=True, args=tuple(row[:5]))
+    times = np.linspace(0.0, horizon, 20_001)
+    states = flight.sol(times)
+    events = [(3, 0.0, 1)] if rising else [(1, touch_depth, 1), (3, 0.0, -1)]
+    first = (np.inf, -1)
+    for kind, (component, level, direction) in enumerate(events):
+        signed = direction * (states[component] - level)
+        crossings = np.flatnonzero((signed[:-1] < 0) & (signed[1:] >= 0))
+        if crossings.size:
+            j = crossings[0]
+            at = times[j + 1] if signed[j + 1] == 0 else brentq(
+                lambda t, c=component, v=level: flight.sol(t)[c] - v, times[j], times[j + 1],
+                xtol=1e-18)
+            first = min(first, (at, kind))
+    return first
+
+
+def test_flight_legs_find_the_first_event_of_an_integrated_flight():
+    """1,500 random flight legs, each searched by the fast engine's flight_leg (turns of the
+    wheel's acceleration, its zeros where the speed might cross zero twice, the bound on the
+    event's time). Second method: the two masses' equations (Eqs. 25-26, F = 0) integrated up
+    to just past the engine's event. Same event (apex; touch or lowest point) at the same time,
+    to 1e-8 of the leg or of 1/omega: the integration's error is far below."""
+    from softfall.engine.closed_forms import flight_acceleration
+    from softfall.engine.layout import S_ERROR, S_TIME, STATE_SIZE, WORK_ROWS
+    from softfall.engine.stages import flight_leg
+
+    base = fast_engine.parameters_of(HOP)
+    rng = np.random.default_rng(5)
+    checked = 0
+    while checked < 1500:
+        row, y, touch_depth, omega = _random_flight_leg(rng, base)
+        rising = bool(rng.integers(2))
+        if (flight_acceleration(y, row) < 0) != rising:  # (the leg's first motion)
+            continue
+        state, work = np.zeros(STATE_SIZE), np.zeros((WORK_ROWS, 6))
+        fired = flight_leg(row, np.zeros((0, 12)), state, y.copy(), work, touch_depth, rising)
+        assert fired >= 0 and state[S_ERROR] == 0
+        at, kind = _first_event_of_integrated_flight(row, y, touch_depth, rising,
+                                                     1.01 * state[S_TIME])
+        assert fired == kind, (row[:5], y, touch_depth, rising)
+        assert state[S_TIME] == pytest.approx(at, abs=1e-8 * max(at, 1 / omega))
+        checked += 1

@@ -98,23 +98,53 @@ def test_the_kernel_never_writes_past_the_arrays_it_is_given():
     assert codes[6:] == [-1, -1]  # refused before any row runs
 
 
-def test_a_run_that_ends_by_max_falls_does_not_depend_on_t_end():
+@pytest.mark.parametrize(("damping_ratio", "drop_height", "termination"), [
+    (None, None, "max_falls"), (2.0, 1.0, "rest")])
+def test_a_run_does_not_depend_on_t_end_beyond_its_end(damping_ratio, drop_height,
+                                                       termination):
     """Flight pieces once ran to t_end when the wheel's speed provably kept its sign: at
     t_end = 1e200 the touch's root was lost ('sinkage reaches the radius'), at 1e300 the run
     never ended. The kernel is given such rows directly (the run-length rule refuses them
-    before they reach it): the falls must be those of t_end = 3 s."""
+    before they reach it): the falls must be those of t_end = 3 s. The paper case, and an
+    overdamped suspension (twice critical) dropped from 1 m, whose flight has no turns of the
+    wheel's acceleration to end its pieces: only the bound on the touch's time does."""
     paper = softfall.load_scenario(EXAMPLES / "paper.toml")
     row = fast.parameters_of(paper)
     row[fast.P["max_falls"]] = 5
+    if damping_ratio is not None:
+        m_s, m_us = row[fast.P["sprung_mass"]], row[fast.P["unsprung_mass"]]
+        reduced = m_s * m_us / (m_s + m_us)
+        row[fast.P["suspension_damping"]] = 2.0 * damping_ratio * np.sqrt(
+            row[fast.P["suspension_stiffness"]] * reduced)
+        row[fast.P["drop_height"]] = drop_height
     rows = np.tile(row, (4, 1))
     rows[:, fast.P["t_end"]] = (3.0, 1e100, 1e200, 1e300)
     falls, summary = np.full((4, 5, len(fast.FALL_FIELDS)), np.nan), np.zeros((4, 7))
     fast.simulate_rows(rows, np.zeros((4, 24)), np.zeros((4, 24)), falls, summary)
-    assert list(summary[:, 1]) == [fast.TERMINATIONS.index("max_falls")] * 4
+    assert list(summary[:, 1]) == [fast.TERMINATIONS.index(termination)] * 4
     assert list(summary[:, 2]) == [0] * 4
+    assert summary[0, 0] >= 2  # a flight, and a touch after it
     deepest = fast.FALL_FIELDS.index("sinkage_max")
     # the same falls to well within the engine's tolerance (rtol 1e-10)
-    assert np.allclose(falls[1:, :, deepest], falls[0, :, deepest], rtol=1e-9, atol=0)
+    assert np.allclose(falls[1:, :, deepest], falls[0, :, deepest], rtol=1e-9, atol=0,
+                       equal_nan=True)
+
+
+def test_a_flight_that_reaches_t_end_ends_there():
+    """A closed-form stage ends its last piece at t_end - t0 from its start t0, and t0 +
+    (t_end - t0) can round below t_end: the search then went on in pieces of no length until
+    the step budget ran out (20 million; found in review). Here the paper case on the Moon,
+    dropped from 1 m, is in flight at t_end, where that rounding happens."""
+    paper = softfall.load_scenario(EXAMPLES / "paper.toml")
+    t_end = 0.45759606848957707
+    scenario = dataclasses.replace(paper, gravity=1.62, drop_height=1.0,
+                                   run=dataclasses.replace(paper.run, t_end=t_end))
+    result = softfall.simulate(scenario)
+    lift = result.falls["liftoff_time [s]"].iloc[-1]
+    assert lift + (t_end - lift) < t_end  # the rounding
+    assert result.termination == "t_end"
+    assert result.timeseries["stage"].iloc[-1] == "pull-out"
+    assert result.timeseries["time [s]"].iloc[-1] == pytest.approx(t_end, rel=1e-15)
 
 
 def test_a_run_too_long_for_its_periods_is_refused_by_both_engines():

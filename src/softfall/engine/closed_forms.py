@@ -158,6 +158,8 @@ def flight_bound(y, p, touch_depth, rising):
     speed is the centre of mass's, v_c + g t, less m_s/M x', and its depth the centre's less
     m_s/M x. Rising, it is past its highest point once v_c > m_s/M sqrt(2E/mu); falling, it
     has touched once the centre, falling freely, is m_s/M sqrt(2E/k_s) below the touch depth.
+    (A leg starts at rest: a rising one at a lift-off or a lowest point, v_us <= 0; a falling
+    one at its highest point, v_us >= 0.)
     """
     m_s, m_us, k_s, g = p[0], p[1], p[2], p[4]
     total = m_s + m_us

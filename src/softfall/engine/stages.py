@@ -385,7 +385,8 @@ def dwell_stage(p, nodes, weights, falls, samples, state, y, work):
     ga[1] = event_value(LOAD, y, p, force_max, x_eq, rest)
     ga[2] = event_value(DWELL_REST, y, p, force_max, x_eq, rest)
     turn, turn_spacing = load_turns(y, p)
-    while fired < 0 and t0 + ta < t_end:
+    # (ta against t_end - t0, as the pieces end there: t0 + (t_end - t0) may be below t_end)
+    while fired < 0 and ta < t_end - t0:
         steps += 1
         if steps > MAX_STEPS:
             state[S_ERROR] = STEP_BUDGET
@@ -484,7 +485,8 @@ def flight_leg(p, samples, state, y, work, touch_depth, rising):
     turn, turn_spacing = flight_turns(y, p)
     bound = flight_bound(y, p, touch_depth, rising)
     accel_a = flight_acceleration(y, p)
-    while fired < 0 and t0 + ta < t_end:
+    # (ta against t_end - t0, as the pieces end there: t0 + (t_end - t0) may be below t_end)
+    while fired < 0 and ta < t_end - t0:
         steps += 1
         if steps > MAX_STEPS:
             state[S_ERROR] = STEP_BUDGET
