@@ -467,10 +467,10 @@ def flight_leg(p, samples, state, y, work, touch_depth, rising):
     speed has at most one zero in a piece, which the signs at the piece's ends show. While the
     speed keeps its sign the depth is monotone and crosses the touch depth at most once; if the
     speed's zero (a lowest point) is below the touch depth, the touch came before it and is
-    found there. The
-    pieces end too where the leg's event has certainly come (:func:`flight_bound`), so that no
-    root's bracket reaches t_end. (A twentieth of a period, the bound once, let a hop of 0.5 um
-    and 0.7 ms in and out of the rut pass between a piece's ends.)"""
+    found there. The pieces end too where the leg's event has certainly come
+    (:func:`flight_bound`), so that no root's bracket reaches t_end. (A twentieth of a period,
+    the bound once, let a hop of 0.5 um and 0.7 ms in and out of the rut pass between a piece's
+    ends.)"""
     t, surface, count, impact = state[S_TIME], state[S_SURFACE], state[S_COUNT], state[S_IMPACT]
     e0, n_samples = state[S_E0], int(state[S_SAMPLES])
     needed, steps = int(state[S_NEEDED]), int(state[S_STEPS])
