@@ -125,26 +125,33 @@ def load_turns(y, p):
 
 
 @njit(**CALLED)
+def suspension_derivatives(y, p):
+    """In flight, the suspension's relative motion x = z_s - z_us is a damped oscillator, x'' +
+    2 alpha x' + omega^2 x = 0 with alpha = c_s / (2 mu), omega^2 = k_s / mu (Eqs. 25-26 with
+    F = 0; mu the reduced mass), whose derivatives solve it too: (alpha, omega^2, x', x'', x''')
+    at y."""
+    m_s, m_us = p[0], p[1]
+    reduced = m_s * m_us / (m_s + m_us)
+    alpha, omega_squared = p[3] / (2.0 * reduced), p[2] / reduced
+    x1 = y[2] - y[3]
+    x2 = -2.0 * alpha * x1 - omega_squared * (y[0] - y[1])
+    return alpha, omega_squared, x1, x2, -2.0 * alpha * x2 - omega_squared * x1
+
+
+@njit(**CALLED)
 def flight_jerk(y, p):
-    """The wheel's jerk in flight, the rate of :func:`flight_acceleration`: (k_s x' + c_s x'')
-    / m_us with the suspension's x'' = -(k_s x + c_s x') (1/m_s + 1/m_us) (Eqs. 25-26, F = 0)."""
-    x, w = y[0] - y[1], y[2] - y[3]
-    relative_acceleration = -(p[2] * x + p[3] * w) * (1.0 / p[0] + 1.0 / p[1])
-    return (p[2] * w + p[3] * relative_acceleration) / p[1]
+    """The wheel's jerk in flight, the rate of :func:`flight_acceleration`: -m_s/M x''' of the
+    suspension's relative motion (:func:`suspension_derivatives`)."""
+    return -p[0] / (p[0] + p[1]) * suspension_derivatives(y, p)[4]
 
 
 @njit(**CALLED)
 def flight_turns(y, p):
-    """Turns of the wheel's acceleration in a flight that starts at y, the zeros of its jerk:
-    (the first after the start, their spacing; inf: none). The jerk is -m_s/M x''' of the
-    suspension's relative motion x, a damped oscillator (Eqs. 25-26 with F = 0) whose
-    derivatives solve its equation too (:func:`oscillator_zeros`)."""
-    m_s, m_us, k_s, c_s = p[0], p[1], p[2], p[3]
-    reduced = m_s * m_us / (m_s + m_us)
-    alpha, omega_squared = c_s / (2.0 * reduced), k_s / reduced
-    x1 = y[2] - y[3]
-    x2 = -2.0 * alpha * x1 - omega_squared * (y[0] - y[1])
-    x3 = -2.0 * alpha * x2 - omega_squared * x1
+    """Turns of the wheel's acceleration in a flight that starts at y, the zeros of its jerk
+    -m_s/M x''' (:func:`flight_jerk`): (the first after the start, their spacing; inf: none),
+    in closed form, as x''' solves the suspension's oscillator equation
+    (:func:`oscillator_zeros`)."""
+    alpha, omega_squared, _, x2, x3 = suspension_derivatives(y, p)
     return oscillator_zeros(x3, -2.0 * alpha * x3 - omega_squared * x2, alpha, omega_squared)
 
 
