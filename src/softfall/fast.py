@@ -111,9 +111,10 @@ def _load_engine(announce) -> None:
     row = parameters_of(scenario)
     row[P["t_end"]] = 1e-6
     nodes, weights = quadrature(scenario.soil.n, scenario.options.force_law)
-    simulate_rows(row[None, :], nodes[None, :], weights[None, :],
-                  np.empty((1, scenario.run.max_falls, len(FALL_FIELDS))), np.empty((1, 7)))
-    if compiling and announce:  # (the driver was compiled by this run)
+    falls = np.empty((scenario.run.max_falls, len(FALL_FIELDS)))
+    simulate_rows(row[None, :], nodes[None, :], weights[None, :], falls[None], np.empty((1, 7)))
+    simulate_case(row, nodes, weights, falls, np.empty((0, len(SAMPLE_FIELDS))))
+    if compiling and announce:  # (the driver's two entry points were compiled by this run)
         announce(f"compiled in {time.perf_counter() - start:.0f} s")
 
 

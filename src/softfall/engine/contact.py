@@ -8,7 +8,7 @@ import numpy as np
 from numba import njit, types
 
 from ..equations import DENSITY_LAW_RANGE, compiled
-from .layout import CALLED, COMPILED, INLINED, S_DENSITY, SINKAGE, TABLE, VECTOR
+from .layout import CALLED, INLINED, S_DENSITY, SINKAGE, TABLE, VECTOR
 
 DENSITY_LOW, DENSITY_HIGH = DENSITY_LAW_RANGE
 # the equations, compiled (numba resolves a global function, not a namespace's attribute)
@@ -24,7 +24,7 @@ unloading_slope, line_force = compiled.unloading_slope, compiled.line_force
 SOIL_OF_FALL_TYPES = (VECTOR, types.int64)
 
 
-@njit(**COMPILED)
+@njit(**CALLED)
 def soil_of_fall(p, fall):
     """(density, unit weight, cohesion, k_c, k_phi, K, k_z, extrapolated) of a fall of the case
     `p`: :func:`softfall.equations.fall_soil`, and whether the density law is extrapolated."""
@@ -45,7 +45,7 @@ def store_soil(state, soil):
     return soil[7]
 
 
-@njit(**COMPILED)
+@njit(**CALLED)
 def shortest_period(p, k_z):
     """Shortest natural period [s] of a case: the suspension's relative mode, or the wheel on
     the soil linearised at its static sinkage (Eq. 24), as the reference engine's."""
@@ -60,7 +60,7 @@ def shortest_period(p, k_z):
 SHORTEST_PERIODS_TYPES = (TABLE, VECTOR)
 
 
-@njit(**COMPILED)
+@njit(**CALLED)
 def shortest_periods(parameters, out):
     """:func:`shortest_period` of each row of `parameters`, at its first fall's soil."""
     for case in range(parameters.shape[0]):
@@ -83,7 +83,7 @@ def _law_force(law, s, radius, width, n, pressure_coefficient, k_z, nodes, weigh
 
 
 law_force_inlined = njit(**INLINED)(_law_force)  # in the right-hand side
-law_force = njit(**COMPILED)(_law_force)  # elsewhere: a call, compiled once
+law_force = njit(**CALLED)(_law_force)  # elsewhere: a call, compiled once
 
 
 @njit(**INLINED)
@@ -97,7 +97,7 @@ def stage_force(z_us, p, mode, surface, pressure_coefficient, k_z, line, nodes, 
     return line_force(line[0], line[1], line[2], z_us)
 
 
-@njit(**COMPILED)
+@njit(**CALLED)
 def unloading_line(p, depth, pressure_coefficient, k_z, nodes, weights):
     """Wong's unloading line on the wheel from depth z_A [m] of a case `p` (Eq. 8, slope raised
     where it would cross the virgin curve): (F_A, slope, raised)."""

@@ -7,7 +7,7 @@ from numba import njit, types
 
 from .contact import stage_force
 from .dop853_tables import E3, E5, EXTENDED, FIRST, STAGES, WEIGHTED, A, B, D
-from .layout import CALLED, COMPILED, INLINED, TABLE, VECTOR
+from .layout import CALLED, INLINED, TABLE, VECTOR
 
 #: The state is (z_s, z_us, v_s, v_us, soil work, damper work); the rates depend on the first
 #: four only, so the inner stages of a step are formed for those.
@@ -114,7 +114,7 @@ def next_step(h, err, rejected, bound):
                    10.0 if err == 0.0 else 0.9 * inverse_eighth_root(err))
 
 
-@njit(**COMPILED)
+@njit(**CALLED)
 def dense_rows(y, y_new, h, stages, p, mode, surface, pressure_coefficient, k_z, line, nodes,
                weights, trial, rcont):
     """The three extra stages of DOP853 and its 7 interpolation rows, for the step y -> y_new."""

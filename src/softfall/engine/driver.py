@@ -53,7 +53,7 @@ from .stages import dwell_stage, elastic_stage, flight_stage, sinkage_stage, tol
 START_CASE_TYPES = (VECTOR, TABLE, VECTOR, VECTOR, TABLE)
 
 
-@njit(**COMPILED)
+@njit(**CALLED)
 def start_case(p, falls, state, y, work):
     """A case at first contact: the wheel at the surface at its drop's speed, fall 1 open."""
     m_s, m_us, g = p[0], p[1], p[4]
@@ -85,18 +85,14 @@ def advance(p, nodes, weights, falls, samples, state, y, work):
         flight_stage(p, nodes, weights, falls, samples, state, y, work)
 
 
-@njit(**COMPILED)
-def simulate_case(p, nodes, weights, falls, samples):
-    """Run one case; fills `falls` (max_falls x len(FALL_FIELDS)) and, if it has rows,
-    `samples` (rows x len(SAMPLE_FIELDS)).
-
-    Returns ``(falls recorded, termination code, error code, warning flags, energy residual,
-    samples recorded, samples needed, soil work and damper work at the end)``. The run's
-    table must hold its falls: it never writes outside it, whatever the row says.
-    """
+@njit(**CALLED)
+def run_case(p, nodes, weights, falls, samples, state, y, work):
+    """Run one case in the given state record, state vector and workspace; see
+    :func:`simulate_case` for what it fills and returns. (Without reference counts: it passes
+    its arrays to a stage some forty times a case, and each count is an atomic operation, which
+    two threads contend for where their arrays share a parent.)"""
     if min(int(p[22]), falls.shape[0]) < 1 or falls.shape[1] < len(FALL_FIELDS):
         return 0, 0, BAD_ARRAYS, 0, 0.0, 0, 0, 0.0, 0.0
-    state, y, work = np.empty(STATE_SIZE), np.empty(6), np.empty((WORK_ROWS, 6))
     start_case(p, falls, state, y, work)
     while state[S_STAGE] != DONE:
         advance(p, nodes, weights, falls, samples, state, y, work)
@@ -106,18 +102,38 @@ def simulate_case(p, nodes, weights, falls, samples):
 
 
 @njit(**COMPILED)
+def simulate_case(p, nodes, weights, falls, samples):
+    """Run one case; fills `falls` (max_falls x len(FALL_FIELDS)) and, if it has rows,
+    `samples` (rows x len(SAMPLE_FIELDS)).
+
+    Returns ``(falls recorded, termination code, error code, warning flags, energy residual,
+    samples recorded, samples needed, soil work and damper work at the end)``. The run's
+    table must hold its falls: it never writes outside it, whatever the row says.
+    """
+    state, y, work = np.empty(STATE_SIZE), np.empty(6), np.empty((WORK_ROWS, 6))
+    return run_case(p, nodes, weights, falls, samples, state, y, work)
+
+
+@njit(**COMPILED)
 def simulate_rows(parameters, nodes, weights, falls, summary):
     """Run every row of `parameters` in turn, without the GIL (so that threads run rows side by
     side); fills `falls` (cases x max_falls x fields) and `summary` (cases x 7: falls,
-    termination, error, flags, residual, soil work and damper work at the end)."""
+    termination, error, flags, residual, soil work and damper work at the end). Each case runs
+    on copies of its rows that belong to this call alone: the rows of the batch's arrays share
+    a parent with those of the other threads' calls."""
     cases = parameters.shape[0]
     if (parameters.shape[1] < len(PARAMETERS) or nodes.shape[0] < cases
             or weights.shape[0] < cases or nodes.shape[1] != weights.shape[1]
             or falls.shape[0] < cases or summary.shape[0] < cases or summary.shape[1] < 7):
         raise ValueError("simulate_rows: the arrays do not fit the parameter rows")
-    empty = np.empty((0, len(SAMPLE_FIELDS)))
+    p, case_nodes, case_weights = np.empty(parameters.shape[1]), np.empty(nodes.shape[1]), \
+        np.empty(weights.shape[1])
+    record, empty = np.empty(falls.shape[1:]), np.empty((0, len(SAMPLE_FIELDS)))
+    state, y, work = np.empty(STATE_SIZE), np.empty(6), np.empty((WORK_ROWS, 6))
     for case in range(cases):
-        result = simulate_case(parameters[case], nodes[case], weights[case], falls[case], empty)
+        p[:], case_nodes[:], case_weights[:] = parameters[case], nodes[case], weights[case]
+        result = run_case(p, case_nodes, case_weights, record, empty, state, y, work)
+        falls[case, :result[0]] = record[:result[0]]
         summary[case, 0], summary[case, 1], summary[case, 2] = result[0], result[1], result[2]
         summary[case, 3], summary[case, 4], summary[case, 5] = result[3], result[4], result[7]
         summary[case, 6] = result[8]

@@ -14,7 +14,7 @@ from .closed_forms import (
     load,
 )
 from .dop853 import dense, dense_slope
-from .layout import CALLED, COMPILED, INLINED, TABLE, VECTOR
+from .layout import CALLED, INLINED, TABLE, VECTOR
 
 #: Event kinds: the wheel's velocity (deepest point, apex), its depth relative to a level, the
 #: load on the soil relative to a level (pull-out; sinking again), the rest margins of dwell
@@ -91,7 +91,7 @@ ROOT_TYPES = (types.int64, types.float64, types.float64, types.float64, types.fl
               types.float64)
 
 
-@njit(**COMPILED)  # (a call: inlined, the compile is longer)
+@njit(**CALLED)  # (a call: inlined, the compile is longer)
 def root(mode, lo, hi, g_lo, g_hi, y0, rcont, p, kind, level, x_eq, rest, probe, tolerance):
     """The event (kind, level) between lo and hi, where it changes sign: Newton's method kept
     inside the bracket where the event's slope is known (closed forms; on the dense output the

@@ -70,7 +70,7 @@ COMPILED = dict(cache=True, nogil=True, error_model="numpy", fastmath={"contract
 #: array passed to a function otherwise costs an atomic reference count at each call, a third
 #: of a run's time (and contended between threads, whose cases' parameter rows share one
 #: array). Each is compiled once and called; LLVM inlines the small ones where they are used.
-#: (The driver, which allocates, and what runs once a stage or an event keep COMPILED.)
+#: (Only what allocates keeps COMPILED: the driver's entry points, which call the rest.)
 CALLED = dict(COMPILED, _nrt=False)
 #: The hot path is inlined by numba itself (a step's right-hand side with its force law, the
 #: dense output, the events and samples of each step): as calls, each would pass its arrays

@@ -8,7 +8,6 @@ from numba import njit, types
 from .closed_forms import dwell_state, flight_state, load
 from .layout import (
     CALLED,
-    COMPILED,
     DWELL,
     INLINED,
     PULL_OUT,
@@ -46,7 +45,7 @@ INTERIOR_SAMPLES_TYPES = (types.int64, types.float64, types.float64, types.float
                           types.float64, types.float64, VECTOR, TABLE, types.int64, VECTOR)
 
 
-@njit(**COMPILED)
+@njit(**CALLED)
 def interior_samples(mode, t0, ta, tb, resolution, y_start, p, surface, count, impact, e0,
                      audit, samples, n_samples, state):
     """Record evenly spaced states inside the closed-form piece [ta, tb] of a dwell (mode 1) or

@@ -150,6 +150,16 @@ def step_event(stage, candidate, ascending, surface, radius, line):
     return WHEEL_DEPTH, line[0], 1
 
 
+@njit(**INLINED)
+def still_sinking(y_new, surface, radius, stages):
+    """Whether a sinkage step surely holds none of :func:`step_events`' events: the wheel still
+    sinks at its end, above the radius's depth, and its speed has no least value inside the
+    step. (Decided here, inline, most steps need not pass their arrays to step_events: a
+    few per cent of a case.)"""
+    return (y_new[3] > 0.0 and y_new[1] - (surface + radius) < 0.0
+            and not stages[0, 3] < 0.0 <= stages[STAGES, 3])
+
+
 @njit(**CALLED)
 def step_events(stage, ascending, first_step, y, y_new, h, p, surface, pressure_coefficient,
                 k_z, line, nodes, weights, x_eq, rest, stages, trial, probe, rcont):
@@ -251,9 +261,12 @@ def integrate(p, nodes, weights, samples, state, state_vector, work):
             h *= max(0.2, 0.9 * inverse_eighth_root(err)) if err == err else 0.2
             rejected = True
             continue
-        best, fired = step_events(stage, ascending, first_step, y, y_new, h, p, surface,
-                                  pressure_coefficient, k_z, line, nodes, weights, x_eq, rest,
-                                  stages, trial, probe, rcont)
+        if stage == SINKAGE and still_sinking(y_new, surface, p[5], stages):
+            best, fired = 2.0, -1
+        else:
+            best, fired = step_events(stage, ascending, first_step, y, y_new, h, p, surface,
+                                      pressure_coefficient, k_z, line, nodes, weights, x_eq,
+                                      rest, stages, trial, probe, rcont)
         if fired >= 0:  # the event's state, and f there; else FSAL: the last stage is f(y_new)
             dense(best, y, rcont, y_new)
             force = rhs(y_new, p, stage, surface, pressure_coefficient, k_z, line, nodes,
