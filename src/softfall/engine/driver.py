@@ -4,7 +4,7 @@ A case's whole state is two arrays (softfall.engine.layout): its record `state` 
 time, fall, soil, surface and Wong's line, counters, energy audit) and its state vector `y`;
 the stages work in a workspace beside them. :func:`start_case` sets them at first contact;
 :func:`advance` carries the case through one stage (:mod:`softfall.engine.stages`), which
-leaves the next stage in the record; :func:`simulate_case` advances until the stage is DONE.
+leaves the next stage in the record; :func:`run_case` advances until the stage is DONE.
 """
 
 import math
@@ -87,10 +87,10 @@ def advance(p, nodes, weights, falls, samples, state, y, work):
 
 @njit(**CALLED)
 def run_case(p, nodes, weights, falls, samples, state, y, work):
-    """Run one case in the given state record, state vector and workspace; see
-    :func:`simulate_case` for what it fills and returns. (Without reference counts: it passes
-    its arrays to a stage some forty times a case, and each count is an atomic operation, which
-    two threads contend for where their arrays share a parent.)"""
+    """Run one case in the given state record, state vector and workspace, advancing it until
+    its stage is DONE; see :func:`simulate_case` for what it fills and returns. (Without numba's
+    reference counts, which cost an atomic operation for each array at each of the forty or so
+    stages of a case.)"""
     if min(int(p[22]), falls.shape[0]) < 1 or falls.shape[1] < len(FALL_FIELDS):
         return 0, 0, BAD_ARRAYS, 0, 0.0, 0, 0, 0.0, 0.0
     start_case(p, falls, state, y, work)
@@ -117,23 +117,20 @@ def simulate_case(p, nodes, weights, falls, samples):
 @njit(**COMPILED)
 def simulate_rows(parameters, nodes, weights, falls, summary):
     """Run every row of `parameters` in turn, without the GIL (so that threads run rows side by
-    side); fills `falls` (cases x max_falls x fields) and `summary` (cases x 7: falls,
-    termination, error, flags, residual, soil work and damper work at the end). Each case runs
-    on copies of its rows that belong to this call alone: the rows of the batch's arrays share
-    a parent with those of the other threads' calls."""
+    side), in one state record, state vector and workspace; fills the first rows of each case
+    in `falls` (cases x max_falls x fields; one row a fall, as many as ``summary[case, 0]``,
+    the rest left as they were) and `summary` (cases x 7: falls, termination, error, flags,
+    residual, soil work and damper work at the end)."""
     cases = parameters.shape[0]
     if (parameters.shape[1] < len(PARAMETERS) or nodes.shape[0] < cases
             or weights.shape[0] < cases or nodes.shape[1] != weights.shape[1]
             or falls.shape[0] < cases or summary.shape[0] < cases or summary.shape[1] < 7):
         raise ValueError("simulate_rows: the arrays do not fit the parameter rows")
-    p, case_nodes, case_weights = np.empty(parameters.shape[1]), np.empty(nodes.shape[1]), \
-        np.empty(weights.shape[1])
-    record, empty = np.empty(falls.shape[1:]), np.empty((0, len(SAMPLE_FIELDS)))
+    empty = np.empty((0, len(SAMPLE_FIELDS)))
     state, y, work = np.empty(STATE_SIZE), np.empty(6), np.empty((WORK_ROWS, 6))
     for case in range(cases):
-        p[:], case_nodes[:], case_weights[:] = parameters[case], nodes[case], weights[case]
-        result = run_case(p, case_nodes, case_weights, record, empty, state, y, work)
-        falls[case, :result[0]] = record[:result[0]]
+        result = run_case(parameters[case], nodes[case], weights[case], falls[case], empty,
+                          state, y, work)
         summary[case, 0], summary[case, 1], summary[case, 2] = result[0], result[1], result[2]
         summary[case, 3], summary[case, 4], summary[case, 5] = result[3], result[4], result[7]
         summary[case, 6] = result[8]

@@ -68,9 +68,9 @@ COMPILED = dict(cache=True, nogil=True, error_model="numpy", fastmath={"contract
 #: The stages and the helpers they call at each step or piece run without numba's reference
 #: counting: they allocate nothing (the case's arrays are made once, by the driver), and every
 #: array passed to a function otherwise costs an atomic reference count at each call, a third
-#: of a run's time (and contended between threads, whose cases' parameter rows share one
-#: array). Each is compiled once and called; LLVM inlines the small ones where they are used.
-#: (Only what allocates keeps COMPILED: the driver's entry points, which call the rest.)
+#: of a run's time. Each is compiled once and called; LLVM inlines the small ones where they
+#: are used. (Only what allocates keeps COMPILED: the driver's entry points, which call the
+#: rest.)
 CALLED = dict(COMPILED, _nrt=False)
 #: The hot path is inlined by numba itself (a step's right-hand side with its force law, the
 #: dense output, the events and samples of each step): as calls, each would pass its arrays

@@ -132,7 +132,8 @@ def tolerances(p, atol):
 def step_event(stage, candidate, ascending, surface, radius, line):
     """Event `candidate` (0-2) of an integrated stage: (kind, level, direction; kind -1: none).
     Sinkage: the deepest point (0), the radius reached (1). Wong's line: its end (0: the release
-    rising, z_A sinking), the wheel's turn (1), rest (2)."""
+    rising, z_A sinking), the wheel's turn (1), rest (2). (A sinkage step that
+    :func:`still_sinking` clears skips these: the two must change together.)"""
     if stage == SINKAGE:
         if candidate == 0:
             return WHEEL_SPEED, 0.0, -1
@@ -154,8 +155,8 @@ def step_event(stage, candidate, ascending, surface, radius, line):
 def still_sinking(y_new, surface, radius, stages):
     """Whether a sinkage step surely holds none of :func:`step_events`' events: the wheel still
     sinks at its end, above the radius's depth, and its speed has no least value inside the
-    step. (Decided here, inline, most steps need not pass their arrays to step_events: a
-    few per cent of a case.)"""
+    step. (Decided inline, so that most steps need not pass their arrays to step_events: a
+    few per cent of a case. It must follow step_event's levels and step_events' rules.)"""
     return (y_new[3] > 0.0 and y_new[1] - (surface + radius) < 0.0
             and not stages[0, 3] < 0.0 <= stages[STAGES, 3])
 
