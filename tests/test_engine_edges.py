@@ -12,6 +12,8 @@ from softfall import Options, Rover, Run, Scenario, Wheel, get_soil, simulate
 from softfall import fast as fast_engine
 from softfall.errors import SoftfallInputError
 
+from helpers import free_flight
+
 HOP = Scenario(
     rover=Rover(40.0, 10.0, 2e4, 200.0), wheel=Wheel(0.25, 0.20),
     soil=replace(get_soil("dry-sand"), wong_k0=4e9, wong_kuA=0.0),
@@ -43,22 +45,19 @@ def test_a_hop_of_half_a_micrometre_is_seen_by_both_engines():
     series = fast.timeseries
     at = series.index[np.isclose(series["time [s]"], lift, rtol=0, atol=1e-12)][0]
     state = series.loc[at, ["z_s [m]", "z_us [m]", "v_s [m/s]", "v_us [m/s]"]].to_numpy(float)
-    rover, g = HOP.rover, HOP.gravity
+    rover = HOP.rover
+    masses_and_suspension = (rover.sprung_mass, rover.unsprung_mass, rover.suspension_stiffness,
+                             rover.suspension_damping, HOP.gravity)
 
-    def free(t, y):  # Eqs. (25-26) with F = 0, z down
-        spring = rover.suspension_stiffness * (y[0] - y[1]) + rover.suspension_damping * (
-            y[2] - y[3])
-        return [y[2], y[3], g - spring / rover.sprung_mass, g + spring / rover.unsprung_mass]
-
-    def lands(t, y):
+    def lands(t, y, *_):
         return y[1] - state[1]
 
-    def apex(t, y):
+    def apex(t, y, *_):
         return y[3]
 
     lands.terminal, lands.direction, apex.direction = True, 1, 1
-    flight = solve_ivp(free, (0.0, 0.01), state, method="DOP853", rtol=1e-12, atol=1e-15,
-                       events=(lands, apex), first_step=1e-7)
+    flight = solve_ivp(free_flight, (0.0, 0.01), state, method="DOP853", rtol=1e-12, atol=1e-15,
+                       events=(lands, apex), first_step=1e-7, args=masses_and_suspension)
     assert flight.status == 1 and flight.t_events[0][0] > 1e-4  # lands after a real flight
     assert lift + flight.t_events[0][0] == pytest.approx(touches[hop], abs=1e-8)
     # the hop's height at its apex (the wheel's speed turning down): half a micrometre
@@ -129,19 +128,13 @@ def _random_flight_leg(rng, row):
     return row, y, touch_depth, omega
 
 
-def _free_flight(t, s, m_s, m_us, k_s, c_s, g):
-    """Eqs. (25-26) with no soil force, z down."""
-    spring = k_s * (s[0] - s[1]) + c_s * (s[2] - s[3])
-    return [s[2], s[3], g - spring / m_s, g + spring / m_us]
-
-
 def _first_event_of_integrated_flight(row, y, touch_depth, rising, horizon):
     """(time, kind) of a flight leg's first event up to `horizon` (kind -1: none): the flight
     by solve_ivp at rtol 1e-12, sampled at 20,001 points, the first sign change refined by
     brentq on the dense output."""
     from scipy.optimize import brentq
 
-    flight = solve_ivp(_free_flight, (0.0, horizon), y[:4], method="DOP853", rtol=1e-12,
+    flight = solve_ivp(free_flight, (0.0, horizon), y[:4], method="DOP853", rtol=1e-12,
                        atol=1e-18, dense_output=True, args=tuple(row[:5]))
     times = np.linspace(0.0, horizon, 20_001)
     states = flight.sol(times)

@@ -15,7 +15,7 @@ from softfall.batch import simulate_many
 from softfall.cli import main
 from softfall.errors import SoftfallInputError
 
-from helpers import EXAMPLES
+from helpers import EXAMPLES, free_flight
 
 COMPARED = ("sinkage_max [m]", "force_max [N]", "work_soil [J]")
 
@@ -285,16 +285,14 @@ def test_turns_of_the_wheel_acceleration_in_flight(paper, damping_ratio, stretch
     omega = np.sqrt(k_s / reduced)
     horizon = min(20.0, np.log(1e3) / max(damping_ratio, 1e-9)) / omega
 
-    def rates(t, state):
-        spring = k_s * (state[0] - state[1]) + c_s * (state[2] - state[3])
-        return [state[2], state[3], g - spring / m_s, g + spring / m_us]
+    constants = (m_s, m_us, k_s, c_s, g)
 
-    def jerk(t, state):
-        relative_acceleration = rates(t, state)[2] - rates(t, state)[3]
-        return (k_s * (state[2] - state[3]) + c_s * relative_acceleration) / m_us
+    def jerk(t, state, *constants):
+        _, _, a_s, a_us = free_flight(t, state, *constants)
+        return (k_s * (state[2] - state[3]) + c_s * (a_s - a_us)) / m_us
 
-    solution = solve_ivp(rates, (0.0, horizon), y[:4], method="DOP853", rtol=1e-12,
-                         atol=1e-15, events=jerk)
+    solution = solve_ivp(free_flight, (0.0, horizon), y[:4], method="DOP853", rtol=1e-12,
+                         atol=1e-15, events=jerk, args=constants)
     expected = solution.t_events[0]
     expected = expected[expected > 1e-9 / omega]  # a turn at the start is not one ahead
     turns, turn = [], first
