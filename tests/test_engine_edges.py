@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from softfall import Options, Rover, Run, Scenario, Wheel, get_soil, simulate
+from softfall import Options, Rover, Run, Scenario, Soil, Wheel, get_soil, simulate
 from softfall import fast as fast_engine
 from softfall.errors import SoftfallInputError
 
@@ -63,6 +63,75 @@ def test_a_hop_of_half_a_micrometre_is_seen_by_both_engines():
     # the hop's height at its apex (the wheel's speed turning down): half a micrometre
     assert 0.4e-6 < state[1] - flight.y_events[1][0][1] < 0.7e-6
 
+
+
+def test_an_event_met_exactly_at_a_bracket_end_is_found_there():
+    """The root finder between lo and hi, where the event function is zero exactly at hi (a zero
+    at the end counts as crossed): a linear function on a step's dense output, its zero at
+    theta = 1 in closed form, rising and falling. Rising, it once took every point below the
+    zero for the side past it and returned the bracket's start."""
+    from softfall.engine.events import ON_STEP, WHEEL_DEPTH, root
+
+    y0, rcont, probe = np.zeros(6), np.zeros((7, 6)), np.zeros(6)
+    for slope in (1.0, -1.0):
+        rcont[0, 1] = slope  # the dense output's depth: theta * slope
+        found = root(ON_STEP, 0.0, 1.0, -slope, 0.0, y0, rcont, np.zeros(30), WHEEL_DEPTH,
+                     slope, 0.0, np.zeros(3), probe, 1e-15)
+        assert found == pytest.approx(1.0, abs=1e-15), slope
+
+
+def test_a_fall_with_the_suspension_at_rest_lands_at_the_touch_depth():
+    """300 falling flight legs from a highest point with the suspension at rest (x = 0, x' = 0,
+    as it is once damping has spent a flight's relative motion): the wheel falls freely, so it
+    reaches the touch depth d at sqrt(2 d / g), in closed form. The leg's bound on the touch
+    time then lands on the touch depth to rounding; where exactly, the root finder returned the
+    leg's start (932 of 2,000 such legs touched at once). To 1e-11, as the closed form's
+    rounding is ~1e-12."""
+    from softfall.engine.layout import S_TIME, STATE_SIZE, WORK_ROWS
+    from softfall.engine.stages import flight_leg
+
+    row = fast_engine.parameters_of(HOP)
+    row[fast_engine.P["t_end"]] = 1e200
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        row[4], depth = rng.choice([1.62, 3.71, 9.81]), 10 ** rng.uniform(-6, 0)
+        state, work = np.zeros(STATE_SIZE), np.zeros((WORK_ROWS, 6))
+        fired = flight_leg(row, np.zeros((0, 12)), state, np.zeros(6), work, depth, False)
+        assert fired == 0
+        assert state[S_TIME] == pytest.approx(np.sqrt(2 * depth / row[4]), rel=1e-11), depth
+
+
+def test_a_flight_whose_relative_motion_has_died_out_lands_on_the_rut():
+    """A light wheel (0.42 kg) on a suspension damped past critical: in its 0.2 s flight the
+    relative motion dies out, and the fast engine once touched down 4.7 cm above the rut, 5 ms
+    after the highest point (at 0.05 m/s, the next fall all wrong). Both engines must land where
+    the two masses' free flight from the lift-off state (Eqs. 25-26 with F = 0, integrated here)
+    comes back to the rut."""
+    scenario = Scenario(
+        rover=Rover(176.5, 0.42, 1.43e5, 493.0), wheel=Wheel(0.333, 0.28),
+        soil=Soil(name="clay", n=0.5, k_c=9710.0, k_phi=84860.0, cohesion=38200.0),
+        drop_height=0.377, gravity=9.81, options=Options(force_law="triangular"),
+        run=Run(t_end=2.0, max_falls=2, rtol=1e-9))
+    fast, reference = _quietly(scenario, "fast"), _quietly(scenario, "reference")
+    lift = fast.falls["liftoff_time [s]"].iloc[0]
+    series = fast.timeseries
+    at = series.index[np.isclose(series["time [s]"], lift, rtol=0, atol=1e-12)][-1]
+    state = series.loc[at, ["z_s [m]", "z_us [m]", "v_s [m/s]", "v_us [m/s]"]].to_numpy(float)
+
+    def lands(t, y, *_):
+        return y[1] - state[1]
+
+    lands.terminal, lands.direction = True, 1
+    rover = scenario.rover
+    flight = solve_ivp(free_flight, (0.0, 1.0), state, method="DOP853", rtol=1e-12, atol=1e-15,
+                       events=lands, first_step=1e-7,
+                       args=(rover.sprung_mass, rover.unsprung_mass, rover.suspension_stiffness,
+                             rover.suspension_damping, scenario.gravity))
+    landing = lift + flight.t_events[0][0]
+    assert landing > lift + 0.15  # up and back down: a real flight
+    for result in (fast, reference):
+        assert len(result.falls) == 2
+        assert result.falls["touch_time [s]"].iloc[1] == pytest.approx(landing, abs=1e-7)
 
 def corner_scenarios(count, seed):
     """The hard corner: stiff Wong lines (k_0 1e7-1e10 Pa/m), drops down to 1 mm, damping

@@ -207,6 +207,12 @@ MUTATIONS = [
        [(CLOSED_FORMS, "    if rising:\n        swing",
          "    if rising or not rising:\n        return math.inf\n    if rising:\n        swing",
          1)], ["tests/test_hardening.py"]),
+    _m("fast-root-zero-end-taken-as-the-start",
+       "events: a root whose function is zero exactly at the bracket's end taken from g_hi's "
+       "sign (rising: every point below the zero past it) (fast)",
+       [(EVENTS, "past_positive = g_hi > 0.0 if g_hi != 0.0 else not g_lo > 0.0",
+         "past_positive = g_hi > 0.0", 1)],
+       ["tests/test_engine_edges.py"]),
     _m("fast-sinkage-step-misses-the-dip",
        "sinkage: a step taken as eventless though the wheel's speed is least inside it (fast)",
        [(STAGES, "            and not stages[0, 3] < 0.0 <= stages[STAGES, 3])", ")", 1)],

@@ -100,7 +100,10 @@ def root(mode, lo, hi, g_lo, g_hi, y0, rcont, p, kind, level, x_eq, rest, probe,
 
     Returns the end of the final bracket past the boundary (the event is then over); a zero
     counts as not yet crossed, so a piece that starts on its boundary finds the crossing inside.
+    The side past the boundary is g_hi's sign, or, where g_hi is zero (a zero at the end counts
+    as crossed, :func:`crossed`), the side opposite g_lo's.
     """
+    past_positive = g_hi > 0.0 if g_hi != 0.0 else not g_lo > 0.0
     side = 0
     nudge = True
     newton = math.nan
@@ -131,7 +134,7 @@ def root(mode, lo, hi, g_lo, g_hi, y0, rcont, p, kind, level, x_eq, rest, probe,
         else:
             slope = event_slope(mode, kind, probe, p)
         newton = mid - g_mid / slope  # NaN: no slope, or flat
-        if g_mid != 0.0 and (g_mid > 0) == (g_hi > 0):  # a zero counts as not yet crossed
+        if g_mid != 0.0 and (g_mid > 0) == past_positive:  # a zero counts as not yet crossed
             hi, g_hi = mid, g_mid
             if side == 1:
                 g_lo *= 0.5
