@@ -14,7 +14,7 @@ from softfall.errors import (
     UnloadingLineWarning,
 )
 
-from helpers import modified
+from helpers import EXAMPLES, modified
 
 DEEP = Soil(name="soft", n=1.0, k_c=0.0, k_phi=5.0e5, cohesion=100.0)
 
@@ -91,3 +91,36 @@ def test_raised_unloading_line_worded_alike(paper):
         "wheel's unloading line to stay under the virgin curve; its slope was raised to the "
         "least that does (no energy is created)"]
     assert [category for category, _ in emitted] == [UnloadingLineWarning]
+
+
+def test_the_command_line_prints_a_warning_of_loading_as_one_line(tmp_path):
+    """A scenario whose initial density is outside the density law's range: `run` says it of
+    each fall (the first too, once) and `sweep` of the base scenario, each as one line
+    ``warning: ...``, not as Python's warning with a source path (under this suite's warnings
+    filter, "error", the warning once escaped `run` as an exception)."""
+    from click.testing import CliRunner
+
+    from softfall.cli import main
+
+    text = (EXAMPLES / "paper.toml").read_text()
+    assert '"density [g/cm^3]" = 1.6' in text
+    (tmp_path / "loose.toml").write_text(text.replace('"density [g/cm^3]" = 1.6',
+                                                      '"density [g/cm^3]" = 1.0'))
+    (tmp_path / "sweep.toml").write_text('scenario = "loose.toml"\n[axes]\n'
+                                         'drop_height = { start = 0.1, stop = 0.2, num = 2 }\n')
+    outside = "is outside 1500-1800 kg/m^3"
+    run = CliRunner().invoke(main, ["run", str(tmp_path / "loose.toml")])
+    assert run.exit_code == 0, (run.output, run.exception)
+    lines = [line for line in run.stderr.splitlines() if outside in line]
+    assert lines[0] == ("warning: fall 1: density 1000.0 kg/m^3 is outside 1500-1800 kg/m^3, "
+                        "the range taken for the density law (Eqs. 13-14): its moduli are an "
+                        "extrapolation")
+    assert all(re.match(r"warning: fall \d+: density", line) for line in lines)
+    assert len(lines) == len({line.split(":")[1] for line in lines})  # one a fall
+    sweep = CliRunner().invoke(main, ["sweep", str(tmp_path / "sweep.toml"), "--out",
+                                      str(tmp_path / "out")])
+    assert sweep.exit_code == 0, (sweep.output, sweep.exception)
+    assert [line for line in sweep.stderr.splitlines() if outside in line] == [
+        "warning: density 1000.0 kg/m^3 is outside 1500-1800 kg/m^3, the range taken for the "
+        "density law (Eqs. 13-14): its moduli are an extrapolation"]
+    assert ".py:" not in run.stderr + sweep.stderr

@@ -19,7 +19,12 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from .errors import SoftfallInputError
+from .errors import (
+    ContactAngleWarning,
+    ExtrapolationWarning,
+    SoftfallInputError,
+    UnloadingLineWarning,
+)
 from .outputs import prepare_outputs, write_set
 from .rules import RULES
 from .scaleout import chunk_option, scheduler_option
@@ -47,20 +52,48 @@ SHOWN_COLUMNS = (
 )
 
 
+#: softfall's own warnings (a fitted law used outside its range, the contact past 45 degrees,
+#: Wong's line raised): a command prints each as one line, as it does its other messages.
+OWN_WARNINGS = (ContactAngleWarning, ExtrapolationWarning, UnloadingLineWarning)
+
+
 def say_error(message: str) -> None:
     """One line on stderr: ``error: message``."""
     errors.print(f"[bold red]error:[/] {escape(message)}", highlight=False, soft_wrap=True)
 
 
+def say_warning(message: str) -> None:
+    """One line on stderr: ``warning: message``."""
+    errors.print(f"[yellow]warning:[/] {escape(message)}", highlight=False, soft_wrap=True)
+
+
+def _shown_as_one_line(show):
+    """warnings.showwarning that prints softfall's own warnings by :func:`say_warning` (not as
+    Python's two lines with a source path) and passes the others to `show`."""
+
+    def showwarning(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, OWN_WARNINGS):
+            say_warning(str(message))
+        else:
+            show(message, category, filename, lineno, file, line)
+
+    return showwarning
+
+
 def clean_errors(command):
     """Turn SoftfallInputError into one line on stderr and exit status 2, without traceback;
     Ctrl-C into one line and exit status 130 (its work cancelled, temporary files removed on
-    the way out: nothing is left under an output's final name)."""
+    the way out: nothing is left under an output's final name); softfall's own warnings into
+    one line each."""
 
     @functools.wraps(command)
     def wrapper(*args, **kwargs):
         try:
-            return command(*args, **kwargs)
+            with warnings.catch_warnings():
+                for category in OWN_WARNINGS:  # (shown once each, whatever the filters say)
+                    warnings.simplefilter("default", category)
+                warnings.showwarning = _shown_as_one_line(warnings.showwarning)
+                return command(*args, **kwargs)
         except SoftfallInputError as error:
             say_error(str(error))
             sys.exit(2)
@@ -171,7 +204,9 @@ def run(scenario, out_dir, force, engine):
     from .scenario import load_scenario
     from .simulate import simulate
 
-    loaded = load_scenario(scenario)
+    with warnings.catch_warnings():  # (the run says it of each fall, the first too)
+        warnings.simplefilter("ignore", ExtrapolationWarning)
+        loaded = load_scenario(scenario)
     if out_dir is not None:
         prepare_outputs(out_dir, RESULT_FILES, force)
     if engine == "fast":
@@ -189,7 +224,7 @@ def run(scenario, out_dir, force, engine):
     console.print(f"ended by: {result.termination}   energy residual: "
                   f"{result.energy_residual:.2e} (relative)")
     for message in result.warnings:
-        errors.print(f"[yellow]warning:[/] {escape(message)}", highlight=False, soft_wrap=True)
+        say_warning(message)
     if out_dir is not None:
         written = result.save(out_dir, force=force)
         console.print("wrote " + ", ".join(str(p) for p in written), highlight=False)
@@ -293,8 +328,7 @@ def fit(data, model, out_dir, cohesion, unit_weight, force):
     console.print(shown)
     for result in fits.values():
         for message in result.warnings:
-            errors.print(f"[yellow]warning:[/] {escape(message)}", highlight=False,
-                         soft_wrap=True)
+            say_warning(message)
     text = fitting.soil_file_text(fits["bekker"], Path(data).name, cohesion, fits.get("wong"))
     figure = fitting.plot_fits(table, fits["bekker"])
     covariance = fitting.covariance_table(fits["bekker"])
@@ -457,7 +491,7 @@ def sensitivity(spec, out_dir, force, scheduler, resume, chunk_cases):
     for line in ranking(result):
         console.print(escape(line), highlight=False, soft_wrap=True)
     for message in result.notes:
-        errors.print(f"[yellow]warning:[/] {escape(message)}", highlight=False, soft_wrap=True)
+        say_warning(message)
     _say_written(result, targets, store)
 
 
