@@ -154,6 +154,13 @@ CASES = {
                                            '"k_c [N/m^(n+1)]" = -1e6\n"k_phi [N/m^(n+2)]" = 1e5\n'),
         ('soil_change = "density-law"', 'soil_change = "none"'))),
         "k_c/b + k_phi"),
+    "soil stiffness not positive under gravity scaling": (run_with(scenario(
+        ('moduli = "density-law"\n', ""), ('"density [g/cm^3]" = 1.6\n',
+                                           '"k_c [N/m^(n+1)]" = -5e5\n"k_phi [N/m^(n+2)]" = 4e6\n'),
+        ('soil_change = "density-law"', 'soil_change = "none"'),
+        ('body = "earth"', 'body = "moon"'), ("[model]", "[model]\nreece_gravity_scaling = true"))),
+        "k_c/b + k_phi = -2.67256e+06 N/m^(n+2) at wheel width b = 0.15 m, with k_phi times "
+        "g/g_0 = 0.165194 (model.reece_gravity_scaling): must be > 0"),
     "density law on given moduli": (run_with(scenario(
         ('moduli = "density-law"\n', ""), ('"density [g/cm^3]" = 1.6\n',
                                            '"k_c [N/m^(n+1)]" = 1e3\n"k_phi [N/m^(n+2)]" = 1e6\n'
@@ -437,3 +444,23 @@ def test_real_processes_print_one_line_and_exit_2(tmp_path):
         assert done.returncode == 2, (case, done.stderr)
         assert done.stderr.count("\n") == 1 and expected in done.stderr, (case, done.stderr)
         assert "Traceback" not in done.stderr
+
+
+def test_a_batch_refuses_a_case_whose_soil_bears_nothing_under_gravity_scaling():
+    """k_c/b + k_phi = -5e5/0.15 + 4e6 = 6.67e5 > 0 on Earth; under Reece's gravity scaling on
+    the Moon, k_phi times 1.62/9.80665: -3.33e6 + 6.61e5 = -2.67e6 (by hand). The reference
+    engine once failed on it with a TypeError (a complex period), the fast one with a sinkage
+    past the radius; a batch names the case instead."""
+    import pandas as pd
+
+    from softfall import Options, Rover, Run, Scenario, Soil, Wheel
+    from softfall.batch import simulate_many
+    from softfall.errors import SoftfallInputError
+
+    earth = Scenario(rover=Rover(40.0, 5.0, 4e4, 100.0), wheel=Wheel(0.2, 0.15),
+                     soil=Soil(name="s", n=1.0, k_c=-5e5, k_phi=4e6, cohesion=220.0),
+                     drop_height=0.15, gravity=9.81,
+                     options=Options(reece_gravity_scaling=True), run=Run(t_end=0.5))
+    with pytest.raises(SoftfallInputError, match=r"cases\[1\]: k_c/b \+ k_phi = -2\.67256e\+06 "
+                                                 r"\(k_phi times g/g_0"):
+        simulate_many(earth, pd.DataFrame({"gravity": [9.81, 1.62]}))

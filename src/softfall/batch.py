@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 
 from . import fast
-from .equations import triangle_work
+from .equations import bearing_modulus, triangle_work
 from .errors import SoftfallInputError
 from .results import FALL_COLUMNS, LONG_NAMES
 from .rules import RULES, check_table_size
@@ -104,10 +104,13 @@ def _check_rows(rows, base, where):
     column = fast.P
     check_table_size(where, len(rows), int(rows[:, column["max_falls"]].max(initial=1)),
                      len(fast.FALL_FIELDS))
-    stiff = rows[:, column["k_c"]] / rows[:, column["width"]] + rows[:, column["k_phi"]]
-    if np.any(stiff <= 0):
-        index = int(np.argmax(stiff <= 0))
-        raise SoftfallInputError(f"{where}[{index}]: k_c/b + k_phi = {stiff[index]:.6g}: "
+    scaled = rows[:, column["reece_gravity_scaling"]] != 0
+    stiff = bearing_modulus(rows[:, column["k_c"]], rows[:, column["k_phi"]],
+                            rows[:, column["width"]], rows[:, column["gravity"]], scaled)
+    if not np.all(stiff > 0):
+        index = int(np.argmax(~(stiff > 0)))
+        under = " (k_phi times g/g_0: model.reece_gravity_scaling)" if scaled[index] else ""
+        raise SoftfallInputError(f"{where}[{index}]: k_c/b + k_phi = {stiff[index]:.6g}{under}: "
                                  "must be > 0")
     wong = rows[:, column["memory"]] == fast.MEMORIES.index("wong")
     if np.any(wong & np.isnan(rows[:, column["wong_k0"]] + rows[:, column["wong_kuA"]])):

@@ -102,6 +102,13 @@ def contact_moduli(radius, width, n, k_c, k_phi, m):
             sinkage_modulus(radius, width, n, scale * k_c, scale * k_phi, m))
 
 
+def bearing_modulus(k_c, k_phi, width, gravity, gravity_scaling):
+    """``k_c/b + k_phi`` of Eq. (2) [N/m^(n+2)] as the soil meets the wheel: k_phi times
+    gravity / g_0 under Reece's gravity scaling (as in :func:`fall_soil`). At zero or below the
+    soil bears nothing. Scalars or arrays."""
+    return k_c / width + k_phi * np.where(gravity_scaling, gravity / STANDARD_GRAVITY, 1.0)
+
+
 def fall_soil(fall, changing, density_law, gravity_scaling, slip, k_1, k_2, k_3, density,
               cohesion, k_c, k_phi, n, radius, width, gravity, m):
     """The soil of fall number `fall` on one spot (1: untouched): ``(density, unit weight,

@@ -10,6 +10,7 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .equations import STANDARD_GRAVITY, bearing_modulus
 from .errors import SoftfallInputError
 from .rules import RULES
 from .soil_change import STIFFNESS_UPDATES
@@ -137,10 +138,14 @@ def check_scenario(scenario: Scenario) -> None:
     _choice("model.memory", options.memory, MEMORIES)
     _choice("model.soil_change", options.soil_change, STIFFNESS_UPDATES)
     _choice("model.wide_contact", options.wide_contact, WIDE_CONTACT)
-    if soil.k_c / wheel.width + soil.k_phi <= 0:
+    scaled = options.reece_gravity_scaling
+    modulus = float(bearing_modulus(soil.k_c, soil.k_phi, wheel.width, scenario.gravity, scaled))
+    if not modulus > 0:
+        under = f", with k_phi times g/g_0 = {scenario.gravity / STANDARD_GRAVITY:.6g}" \
+            " (model.reece_gravity_scaling)" if scaled else ""
         raise SoftfallInputError(
-            f"soil {soil.name!r}: k_c/b + k_phi = {soil.k_c / wheel.width + soil.k_phi:.6g} "
-            f"N/m^(n+2) at wheel width b = {wheel.width:g} m: must be > 0"
+            f"soil {soil.name!r}: k_c/b + k_phi = {modulus:.6g} N/m^(n+2) at wheel width "
+            f"b = {wheel.width:g} m{under}: must be > 0"
         )
     if options.memory == "wong" and not soil.has_wong:
         raise SoftfallInputError(
