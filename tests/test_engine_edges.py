@@ -133,6 +133,41 @@ def test_a_flight_whose_relative_motion_has_died_out_lands_on_the_rut():
         assert len(result.falls) == 2
         assert result.falls["touch_time [s]"].iloc[1] == pytest.approx(landing, abs=1e-7)
 
+
+def test_a_held_wheel_never_carries_more_than_the_virgin_curve_gives():
+    """A heavy body on a light wheel (80 kg on 1.3 kg), dropped 5 mm: the wheel creeps, sinking
+    and stopping in turn as the sprung mass settles. A dwell that began level with F_max (to
+    rounding) once started a sinkage decelerating, which ended where it began, and the wheel
+    was then held under a load up to 0.2 % above F_max. Checked: in every dwell of both
+    engines, the load (the samples' soil force there) stays at most the fall's F_max plus the
+    tolerance a dwell allows; and the deepest point agrees with the reference engine at rtol
+    1e-13 (parameters as drawn: rounded, the case no longer meets the tie)."""
+    scenario = Scenario(
+        rover=Rover(79.94687900728573, 1.276865646399784, 15180.464397954032,
+                    56.26428965527276),
+        wheel=Wheel(0.838090180819562, 0.4043735692298829),
+        soil=Soil(name="random", n=0.4700177292123865, k_c=341297.5460954607,
+                  k_phi=3594150.998538506, cohesion=220.0, density=1592.3074095539955,
+                  diameter_exponent=0.39, multipass_k1=0.1178, multipass_k2=0.1672,
+                  multipass_k3=0.0348),
+        drop_height=0.005148580868425115, gravity=3.71,
+        options=Options(force_law="bekker-arc", memory="plastic", soil_change="reece"),
+        run=Run(t_end=2.984709207699006, max_falls=1, rtol=1e-9))
+    tight = _quietly(replace(scenario, run=replace(scenario.run, rtol=1e-13)), "reference")
+    weight = (scenario.rover.sprung_mass + scenario.rover.unsprung_mass) * scenario.gravity
+    for engine in ("fast", "reference"):
+        result = _quietly(scenario, engine)
+        force_max = result.falls["force_max [N]"].iloc[0]
+        series = result.timeseries
+        held = series.loc[series["stage"] == "dwell", "soil_force [N]"]
+        assert len(held) > 10 and held.max() <= force_max + 1e-9 * weight, engine
+        # (the deepest point's time to 1e-6 only: the depth is flat there, so its time is
+        # known to about the square root of the depth's accuracy)
+        for column, within in (("sinkage_max [m]", 1e-8), ("force_max [N]", 1e-8),
+                               ("sinkage_max_time [s]", 1e-6)):
+            assert result.falls[column].iloc[0] == pytest.approx(tight.falls[column].iloc[0],
+                                                                 rel=within), (engine, column)
+
 def corner_scenarios(count, seed):
     """The hard corner: stiff Wong lines (k_0 1e7-1e10 Pa/m), drops down to 1 mm, damping
     ratios 0.5-1.5 of the suspension, low gravity."""

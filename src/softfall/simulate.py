@@ -303,12 +303,15 @@ class _ReferenceRun:
         if rest(t, y) > 0:
             fall["dwell_end"] = t
             return self.finish("rest", t)
+        # sinking again past F_max by the tolerance of pull-out below zero (level with F_max,
+        # rounding could end the sinkage where it began, the wheel held under a larger load)
+        sinks = force_max + self.load_tolerance
         boundaries = (lambda y: -(self.load(y) + self.load_tolerance),
-                      lambda y: self.load(y) - force_max)
+                      lambda y: self.load(y) - sinks)
         solution, fired = self._integrate(
             DWELL, self._rhs_dwell, t, y,
             [_event(lambda t, y: self.load(y) + self.load_tolerance, -1),
-             _event(lambda t, y: self.load(y) - force_max, +1),
+             _event(lambda t, y: self.load(y) - sinks, +1),
              _event(rest, +1),
              _event(lambda t, y: self.load_rate(y), -1 if rising else +1, start=t)],
         )

@@ -384,6 +384,10 @@ def dwell_stage(p, nodes, weights, falls, samples, state, y, work):
         record[F_DWELL_START] = t
     force_max = law_force(int(p[23]), y[1] - surface, p[5], p[6], p[8],
                           state[S_PRESSURE_COEFFICIENT], state[S_K_Z], nodes, weights)
+    # it sinks again once the load passes F_max by the tolerance that pull-out has below zero:
+    # level with F_max, rounding could start the sinkage decelerating, end it where it began
+    # and leave the wheel held under a load above F_max
+    sinks = force_max - pull
     if event_value(DWELL_REST, y, p, force_max, x_eq, rest) > 0:
         record[F_DWELL_END] = t
         finish(state, REST)
@@ -396,7 +400,7 @@ def dwell_stage(p, nodes, weights, falls, samples, state, y, work):
     for i in range(6):
         y_start[i] = y[i]
     ga[0] = event_value(LOAD, y, p, pull, x_eq, rest)
-    ga[1] = event_value(LOAD, y, p, force_max, x_eq, rest)
+    ga[1] = event_value(LOAD, y, p, sinks, x_eq, rest)
     ga[2] = event_value(DWELL_REST, y, p, force_max, x_eq, rest)
     turn, turn_spacing = load_turns(y, p)
     # (ta against t_end - t0, as the pieces end there: t0 + (t_end - t0) may be below t_end)
@@ -410,7 +414,7 @@ def dwell_stage(p, nodes, weights, falls, samples, state, y, work):
             turn += turn_spacing
         dwell_state(tb, y_start, p, probe)
         gb[0] = event_value(LOAD, probe, p, pull, x_eq, rest)
-        gb[1] = event_value(LOAD, probe, p, force_max, x_eq, rest)
+        gb[1] = event_value(LOAD, probe, p, sinks, x_eq, rest)
         gb[2] = event_value(DWELL_REST, probe, p, force_max, x_eq, rest)
         best = 1e300
         for candidate in range(3):  # pull-out, sinking again, rest
@@ -418,7 +422,7 @@ def dwell_stage(p, nodes, weights, falls, samples, state, y, work):
                 continue
             hi = root(IN_DWELL, ta, tb, ga[candidate], gb[candidate], y_start, rcont, p,
                       DWELL_REST if candidate == 2 else LOAD, pull if candidate == 0
-                      else force_max, x_eq, rest, trial, 1e-15 * max(1.0, t0))
+                      else sinks, x_eq, rest, trial, 1e-15 * max(1.0, t0))
             if hi < best:
                 best, fired = hi, candidate
         t_stop = best if fired >= 0 else tb
