@@ -168,6 +168,28 @@ def test_a_held_wheel_never_carries_more_than_the_virgin_curve_gives():
             assert result.falls[column].iloc[0] == pytest.approx(tight.falls[column].iloc[0],
                                                                  rel=within), (engine, column)
 
+
+def test_a_trial_stage_past_the_radius_is_no_error():
+    """A light wheel (0.35 kg) under a heavily damped 490 kg body sinks 0.40 m of its 0.53 m
+    radius. A trial stage of a DOP853 step may reach far past the radius (here 14.7 m) before
+    the error control rejects the step; the reference engine's force law once raised the
+    sinkage-past-the-radius error there. Both engines must run it, agree with each other to
+    1e-6 and stay inside the radius."""
+    scenario = Scenario(
+        rover=Rover(491.72862476754216, 0.3486764515530386, 66686.33016969344,
+                    26771.751313455057),
+        wheel=Wheel(0.5320302576152917, 0.07780521355252173),
+        soil=Soil(name="random", n=0.35181673930145163, k_c=1000.0, k_phi=211618.27619904108,
+                  cohesion=0.0),
+        drop_height=0.0014640858147011064, gravity=9.81,
+        options=Options(force_law="triangular", memory="plastic", slip=0.3497920920638532),
+        run=Run(t_end=2.2678625568950643, max_falls=9, rtol=1e-9))
+    fast, reference = _quietly(scenario, "fast"), _quietly(scenario, "reference")
+    assert len(fast.falls) == len(reference.falls) and fast.termination == reference.termination
+    deepest = reference.falls["sinkage_max [m]"].max()
+    assert 0.3 < deepest < scenario.wheel.radius
+    assert fast.falls["sinkage_max [m]"].max() == pytest.approx(deepest, rel=1e-6)
+
 def corner_scenarios(count, seed):
     """The hard corner: stiff Wong lines (k_0 1e7-1e10 Pa/m), drops down to 1 mm, damping
     ratios 0.5-1.5 of the suspension, low gravity."""

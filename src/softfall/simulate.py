@@ -122,8 +122,10 @@ class _ReferenceRun:
 
     def virgin_force(self, depth):
         """Soil force [N] on the virgin curve at `depth` of the wheel below the surface the
-        memory counts from (the law of docs/model.md with this fall's soil)."""
-        return self.law(np.maximum(depth - self.surface, 0.0), self.fall_soil.contact)
+        memory counts from (the law of docs/model.md with this fall's soil). Past the radius,
+        where a trial stage of a step may reach (the stage ends at the radius's event), the
+        force there."""
+        return self.law(np.clip(depth - self.surface, 0.0, self.radius), self.fall_soil.contact)
 
     def _set_elastic_line(self, z_a):
         soil = self.scenario.soil
