@@ -190,6 +190,48 @@ def test_a_trial_stage_past_the_radius_is_no_error():
     assert 0.3 < deepest < scenario.wheel.radius
     assert fast.falls["sinkage_max [m]"].max() == pytest.approx(deepest, rel=1e-6)
 
+
+def test_a_dwell_that_begins_level_with_f_max_sinks_again_as_the_load_rises():
+    """Both engines' dwell from a state of the wheel at rest at 20 mm with the load on it half
+    the load tolerance (5e-10 of the weight) above F(s_max) and rising (the sprung mass moving
+    down at 0.1 m/s): the load is past what the soil holds, so the dwell must end in sinking
+    again, once the load passes F_max + 1e-9 W: about (0.5e-9 W) / (dL/dt) later. Level with
+    F_max, a dwell that began just past its boundary never saw the crossing and held the wheel
+    until pull-out."""
+    from softfall.engine import driver
+    from softfall.engine import layout as L
+    from softfall.simulate import _ReferenceRun
+
+    scenario = replace(HOP, soil=get_soil("dry-sand"), options=Options(memory="plastic"))
+    rover, g = scenario.rover, scenario.gravity
+    weight = (rover.sprung_mass + rover.unsprung_mass) * g
+    reference = _ReferenceRun(scenario)
+    reference.surface = 0.0
+    depth, v_s = 0.02, 0.1
+    force_max = float(reference.virgin_force(depth))
+    lead = 0.5e-9 * weight  # the load's lead over F_max at the start
+    stretch = (force_max + lead - rover.unsprung_mass * g - rover.suspension_damping * v_s) \
+        / rover.suspension_stiffness
+    y = np.array([depth + stretch, depth, v_s, 0.0, 0.0, 0.0])
+    rate = reference.load_rate(y)
+    assert rate > 0 and 0 < reference.load(y) - force_max < 1e-9 * weight
+    expected = (1e-9 * weight - (reference.load(y) - force_max)) / rate
+
+    reference._open_fall(0.0, y)
+    stage, t, _ = reference.dwell(0.0, y.copy())
+    assert stage == reference.sinkage and t == pytest.approx(expected, rel=1e-3)
+
+    row = fast_engine.parameters_of(scenario)
+    nodes, weights = fast_engine.quadrature(scenario.soil.n, scenario.options.force_law)
+    falls = np.full((4, len(fast_engine.FALL_FIELDS)), np.nan)
+    state, state_vector, work = np.zeros(L.STATE_SIZE), np.zeros(6), np.zeros((L.WORK_ROWS, 6))
+    driver.start_case(row, falls, state, state_vector, work)
+    state_vector[:] = y
+    state[L.S_STAGE] = L.DWELL
+    driver.advance(row, nodes, weights, falls, np.zeros((0, 12)), state, state_vector, work)
+    assert state[L.S_STAGE] == L.SINKAGE
+    assert state[L.S_TIME] == pytest.approx(expected, rel=1e-3)
+
 def corner_scenarios(count, seed):
     """The hard corner: stiff Wong lines (k_0 1e7-1e10 Pa/m), drops down to 1 mm, damping
     ratios 0.5-1.5 of the suspension, low gravity."""

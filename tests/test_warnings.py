@@ -95,9 +95,10 @@ def test_raised_unloading_line_worded_alike(paper):
 
 def test_the_command_line_prints_a_warning_of_loading_as_one_line(tmp_path):
     """A scenario whose initial density is outside the density law's range: `run` says it of
-    each fall (the first too, once) and `sweep` of the base scenario, each as one line
-    ``warning: ...``, not as Python's warning with a source path (under this suite's warnings
-    filter, "error", the warning once escaped `run` as an exception)."""
+    each fall whose soil the density law gives (the first too, once), or once of the soil if
+    it stays constant, and `sweep` of the base scenario, each as one line ``warning: ...``, not
+    as Python's warning with a source path (under this suite's warnings filter, "error", the
+    warning once escaped `run` as an exception)."""
     from click.testing import CliRunner
 
     from softfall.cli import main
@@ -117,6 +118,15 @@ def test_the_command_line_prints_a_warning_of_loading_as_one_line(tmp_path):
                         "extrapolation")
     assert all(re.match(r"warning: fall \d+: density", line) for line in lines)
     assert len(lines) == len({line.split(":")[1] for line in lines})  # one a fall
+    constant = text.replace('"density [g/cm^3]" = 1.6', '"density [g/cm^3]" = 1.0').replace(
+        'soil_change = "density-law"', 'soil_change = "none"')
+    assert constant.count('soil_change = "none"') == 1
+    (tmp_path / "constant.toml").write_text(constant)
+    run = CliRunner().invoke(main, ["run", str(tmp_path / "constant.toml")])
+    assert run.exit_code == 0, (run.output, run.exception)
+    assert [line for line in run.stderr.splitlines() if outside in line] == [  # (no fall says it)
+        "warning: density 1000.0 kg/m^3 is outside 1500-1800 kg/m^3, the range taken for the "
+        "density law (Eqs. 13-14): its moduli are an extrapolation"]
     sweep = CliRunner().invoke(main, ["sweep", str(tmp_path / "sweep.toml"), "--out",
                                       str(tmp_path / "out")])
     assert sweep.exit_code == 0, (sweep.output, sweep.exception)

@@ -204,9 +204,12 @@ def run(scenario, out_dir, force, engine):
     from .scenario import load_scenario
     from .simulate import simulate
 
-    with warnings.catch_warnings():  # (the run says it of each fall, the first too)
-        warnings.simplefilter("ignore", ExtrapolationWarning)
+    with warnings.catch_warnings(record=True) as loading:  # (shown with the run's, below)
+        warnings.simplefilter("always", ExtrapolationWarning)
         loaded = load_scenario(scenario)
+    for caught in loading:
+        if not issubclass(caught.category, ExtrapolationWarning):
+            warnings.showwarning(caught.message, caught.category, caught.filename, caught.lineno)
     if out_dir is not None:
         prepare_outputs(out_dir, RESULT_FILES, force)
     if engine == "fast":
@@ -225,6 +228,10 @@ def run(scenario, out_dir, force, engine):
                   f"{result.energy_residual:.2e} (relative)")
     for message in result.warnings:
         say_warning(message)
+    for message in dict.fromkeys(str(caught.message) for caught in loading
+                                 if issubclass(caught.category, ExtrapolationWarning)):
+        if not any(said.endswith(message) for said in result.warnings):  # (said of fall 1)
+            say_warning(message)
     if out_dir is not None:
         written = result.save(out_dir, force=force)
         console.print("wrote " + ", ".join(str(p) for p in written), highlight=False)

@@ -124,7 +124,8 @@ class _ReferenceRun:
         """Soil force [N] on the virgin curve at `depth` of the wheel below the surface the
         memory counts from (the law of docs/model.md with this fall's soil). Past the radius,
         where a trial stage of a step may reach (the stage ends at the radius's event), the
-        force there."""
+        force there. (The fast engine's triangular laws go on past it instead: either way only
+        a step's trial stages see it.)"""
         return self.law(np.clip(depth - self.surface, 0.0, self.radius), self.fall_soil.contact)
 
     def _set_elastic_line(self, z_a):

@@ -36,7 +36,7 @@ def event_value(kind, y, p, level, x_eq, rest):
         return y[3]
     if kind == WHEEL_DEPTH:
         return y[1] - level
-    if kind == LOAD:  # load on the soil minus `level` (0: pull-out; F_max: sinks again)
+    if kind == LOAD:  # load on the soil minus `level` (pull-out, sinking again: dwell_stage)
         return load(y, p) - level
     if kind == WHEEL_ACCELERATION:
         return flight_acceleration(y, p)

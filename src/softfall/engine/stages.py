@@ -369,7 +369,8 @@ def dwell_stage(p, nodes, weights, falls, samples, state, y, work):
     """The wheel held by the soil while the sprung mass oscillates on it (closed form), in
     pieces from turn to turn of the load (so that the load is monotone in each): until it
     pulls the wheel out (load below zero), sinks it again (load above the virgin curve's force
-    F_max there) or provably never does either (rest)."""
+    F_max there), each past a tolerance of 1e-9 of the weight, or provably never does either
+    (rest)."""
     t, surface, count, impact = state[S_TIME], state[S_SURFACE], state[S_COUNT], state[S_IMPACT]
     e0, n_samples = state[S_E0], int(state[S_SAMPLES])
     needed, steps = int(state[S_NEEDED]), int(state[S_STEPS])
