@@ -341,3 +341,18 @@ def test_overriding_the_density_of_a_density_law_soil_recomputes_its_moduli(tmp_
                                                   '"k_phi [N/m^(n+2)]" = 1e6'))
     with pytest.raises(SoftfallInputError, match="takes k_c and k_phi from the density law"):
         softfall.load_scenario(tmp_path / "t.toml")
+
+
+def test_a_run_whose_energies_pass_the_largest_double_says_nan(tmp_path):
+    """A sprung mass of 5.5e157 kg (drawn by the mutation test above): the suspension's static
+    stretch m_s g / k_s is 1.3e154 m, its spring energy past 1e308 J, so the energy audit
+    overflows. The run ends as usual and reports the residual as NaN; numpy's overflow warning
+    once escaped `run` as an exception under this suite's warnings filter."""
+    text = (EXAMPLES / "paper.toml").read_text()
+    assert '"sprung_mass [kg]" = 40.0' in text
+    path = tmp_path / "heavy.toml"
+    path.write_text(text.replace('"sprung_mass [kg]" = 40.0',
+                                 '"sprung_mass [kg]" = 5.4669960978359207e+157'))
+    result = CliRunner().invoke(main, ["run", str(path)])
+    assert result.exit_code == 0, (result.output, result.exception)
+    assert "energy residual: nan (relative)" in result.output

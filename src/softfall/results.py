@@ -324,19 +324,20 @@ class EngineRecords:
         scenario, samples = self.scenario, self.samples
         rover, g = scenario.rover, scenario.gravity
         z_s, z_us, v_s, v_us = (samples[name] for name in ("z_s", "z_us", "v_s", "v_us"))
-        terms = {
-            "kinetic [J]": 0.5 * rover.sprung_mass * v_s**2
-            + 0.5 * rover.unsprung_mass * v_us**2,
-            "spring [J]": 0.5 * rover.suspension_stiffness * (z_s - z_us) ** 2,
-            "gravity [J]": -g * (rover.sprung_mass * z_s + rover.unsprung_mass * z_us),
-            "soil_work [J]": samples["soil_work"], "damper_work [J]": samples["damper_work"],
-            "impact_loss [J]": np.asarray(samples["impact"], dtype=float),
-        }
-        total = sum(terms.values())
-        initial = 0.5 * (rover.sprung_mass + rover.unsprung_mass) * scenario.touch_speed**2
-        scale = max(max(np.max(np.abs(v)) for v in terms.values()), np.finfo(float).tiny)
-        return {"time [s]": samples["time"], **terms, "total [J]": total,
-                "residual [-]": (total - initial) / scale}
+        with np.errstate(over="ignore", invalid="ignore"):  # (terms past 1e308 J: inf, NaN)
+            terms = {
+                "kinetic [J]": 0.5 * rover.sprung_mass * v_s**2
+                + 0.5 * rover.unsprung_mass * v_us**2,
+                "spring [J]": 0.5 * rover.suspension_stiffness * (z_s - z_us) ** 2,
+                "gravity [J]": -g * (rover.sprung_mass * z_s + rover.unsprung_mass * z_us),
+                "soil_work [J]": samples["soil_work"], "damper_work [J]": samples["damper_work"],
+                "impact_loss [J]": np.asarray(samples["impact"], dtype=float),
+            }
+            total = sum(terms.values())
+            initial = 0.5 * (rover.sprung_mass + rover.unsprung_mass) * scenario.touch_speed**2
+            scale = max(max(np.max(np.abs(v)) for v in terms.values()), np.finfo(float).tiny)
+            return {"time [s]": samples["time"], **terms, "total [J]": total,
+                    "residual [-]": (total - initial) / scale}
 
     def energy_table(self) -> pd.DataFrame:
         return pd.DataFrame(self.energy_terms)
