@@ -27,6 +27,28 @@ def _quietly(scenario, engine):
         return simulate(scenario, engine=engine)
 
 
+
+def _flight_from_liftoff(scenario, result, fall, horizon, *events):
+    """The two masses' free flight (Eqs. 25-26 with F = 0, integrated here by solve_ivp at rtol
+    1e-12) from `result`'s sample at the lift-off that ends fall index `fall`, until the wheel
+    comes back down to its lift-off depth (the first event; `events` follow it): (lift-off
+    time, lift-off state, solution)."""
+    lift = result.falls["liftoff_time [s]"].iloc[fall]
+    series = result.timeseries
+    at = series.index[np.isclose(series["time [s]"], lift, rtol=0, atol=1e-12)][-1]
+    state = series.loc[at, ["z_s [m]", "z_us [m]", "v_s [m/s]", "v_us [m/s]"]].to_numpy(float)
+
+    def lands(t, y, *_):
+        return y[1] - state[1]
+
+    lands.terminal, lands.direction = True, 1
+    rover = scenario.rover
+    flight = solve_ivp(free_flight, (0.0, horizon), state, method="DOP853", rtol=1e-12,
+                       atol=1e-15, events=(lands, *events), first_step=1e-7,
+                       args=(rover.sprung_mass, rover.unsprung_mass, rover.suspension_stiffness,
+                             rover.suspension_damping, scenario.gravity))
+    return lift, state, flight
+
 def test_a_hop_of_half_a_micrometre_is_seen_by_both_engines():
     """The wheel lifts off the stiff Wong line at 0.1744 s at 3.1 mm/s, rises about 0.5 um and
     lands again 0.7 ms later. The fast engine's flight pieces of a twentieth of the suspension's
@@ -41,28 +63,16 @@ def test_a_hop_of_half_a_micrometre_is_seen_by_both_engines():
         assert np.allclose(fast.falls[column], reference.falls[column], rtol=1e-6, atol=0)
 
     hop = fast.falls.index[np.abs(touches - 0.175175) < 5e-6][0]
-    lift = fast.falls["liftoff_time [s]"].iloc[hop - 1]
-    series = fast.timeseries
-    at = series.index[np.isclose(series["time [s]"], lift, rtol=0, atol=1e-12)][0]
-    state = series.loc[at, ["z_s [m]", "z_us [m]", "v_s [m/s]", "v_us [m/s]"]].to_numpy(float)
-    rover = HOP.rover
-    masses_and_suspension = (rover.sprung_mass, rover.unsprung_mass, rover.suspension_stiffness,
-                             rover.suspension_damping, HOP.gravity)
-
-    def lands(t, y, *_):
-        return y[1] - state[1]
 
     def apex(t, y, *_):
         return y[3]
 
-    lands.terminal, lands.direction, apex.direction = True, 1, 1
-    flight = solve_ivp(free_flight, (0.0, 0.01), state, method="DOP853", rtol=1e-12, atol=1e-15,
-                       events=(lands, apex), first_step=1e-7, args=masses_and_suspension)
+    apex.direction = 1
+    lift, state, flight = _flight_from_liftoff(HOP, fast, hop - 1, 0.01, apex)
     assert flight.status == 1 and flight.t_events[0][0] > 1e-4  # lands after a real flight
     assert lift + flight.t_events[0][0] == pytest.approx(touches[hop], abs=1e-8)
     # the hop's height at its apex (the wheel's speed turning down): half a micrometre
     assert 0.4e-6 < state[1] - flight.y_events[1][0][1] < 0.7e-6
-
 
 
 def test_an_event_met_exactly_at_a_bracket_end_is_found_there():
@@ -113,20 +123,7 @@ def test_a_flight_whose_relative_motion_has_died_out_lands_on_the_rut():
         drop_height=0.377, gravity=9.81, options=Options(force_law="triangular"),
         run=Run(t_end=2.0, max_falls=2, rtol=1e-9))
     fast, reference = _quietly(scenario, "fast"), _quietly(scenario, "reference")
-    lift = fast.falls["liftoff_time [s]"].iloc[0]
-    series = fast.timeseries
-    at = series.index[np.isclose(series["time [s]"], lift, rtol=0, atol=1e-12)][-1]
-    state = series.loc[at, ["z_s [m]", "z_us [m]", "v_s [m/s]", "v_us [m/s]"]].to_numpy(float)
-
-    def lands(t, y, *_):
-        return y[1] - state[1]
-
-    lands.terminal, lands.direction = True, 1
-    rover = scenario.rover
-    flight = solve_ivp(free_flight, (0.0, 1.0), state, method="DOP853", rtol=1e-12, atol=1e-15,
-                       events=lands, first_step=1e-7,
-                       args=(rover.sprung_mass, rover.unsprung_mass, rover.suspension_stiffness,
-                             rover.suspension_damping, scenario.gravity))
+    lift, _, flight = _flight_from_liftoff(scenario, fast, 0, 1.0)
     landing = lift + flight.t_events[0][0]
     assert landing > lift + 0.15  # up and back down: a real flight
     for result in (fast, reference):
@@ -231,6 +228,7 @@ def test_a_dwell_that_begins_level_with_f_max_sinks_again_as_the_load_rises():
     driver.advance(row, nodes, weights, falls, np.zeros((0, 12)), state, state_vector, work)
     assert state[L.S_STAGE] == L.SINKAGE
     assert state[L.S_TIME] == pytest.approx(expected, rel=1e-3)
+
 
 def corner_scenarios(count, seed):
     """The hard corner: stiff Wong lines (k_0 1e7-1e10 Pa/m), drops down to 1 mm, damping
