@@ -13,6 +13,8 @@ from functools import partial
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
+from scipy.linalg import expm
+from scipy.optimize import brentq
 
 import softfall
 from softfall import Options, Rover, Run, Scenario, Soil, Wheel
@@ -203,6 +205,55 @@ def test_wong_line_raised_to_stay_under_the_virgin_curve(n, release_fraction, si
     z_a = first["sinkage_max [m]"]
     assert first["rut_depth [m]"] == pytest.approx(release_fraction * z_a, rel=1e-6,
                                                     abs=1e-9 * z_a)
+
+
+@pytest.mark.parametrize("k_0", [1e7, 1e9])
+def test_release_from_wongs_line_matches_its_closed_form(k_0, simulate):
+    # On Wong's line the soil is a linear spring, F = F_A - S (z_A - z), so the quarter rover's
+    # last swing on it before the pull-out is a linear ODE: x(t) = expm(M t) [x0; 1], from the
+    # swing's first sample (the wheel at rest, z_A from the falls table) to the release depth
+    # z_A - F_A/S, S by hand (Eq. 8). Tolerance 2e-9 on the wheel's speed there: at rtol 1e-8
+    # both engines are 3e-11 (k_0 1e7) and 3e-10 (1e9) off it, as at rtol 1e-10, the closed
+    # form's own error; integrating the line clipped at zero (its kink in the step across the
+    # release), they were 1.9e-8 and 1.7e-7 off.
+    soil = Soil(name="stiff-wong", n=1.1, k_c=990.0, k_phi=1.5284e6, cohesion=1e3,
+                wong_k0=k_0, wong_kuA=0.0)
+    m_s, m_us, k_s, c_s, g = 40.0, 10.0, 2e4, 200.0, 9.81
+    given = Scenario(rover=Rover(m_s, m_us, k_s, c_s), wheel=Wheel(0.25, 0.2), soil=soil,
+                     drop_height=0.3, gravity=g,
+                     options=Options(force_law="triangular", memory="wong"),
+                     run=Run(t_end=0.5, max_falls=2, rtol=1e-8))
+    result = simulate(given)
+    series = result.timeseries
+    piece = (series["stage"] != series["stage"].shift()).cumsum()
+    pull_out = series.index[series["stage"] == "pull-out"][0]
+    swing = series[piece == piece[pull_out - 1]]
+    start, release_sample = swing.iloc[0], swing.iloc[-1]
+    assert start["stage"] == "elastic" and abs(start["v_us [m/s]"]) < 1e-12
+    fall_soil = independent.soil_of_fall(given, 1)
+    z_a = result.falls["sinkage_max [m]"].iloc[0]
+    f_a = independent.wheel_force(given, fall_soil, z_a)
+    slope = independent.wong_line_slope(given, fall_soil, z_a)
+    release = z_a - f_a / slope
+    system = np.array([
+        [0, 0, 1, 0, 0], [0, 0, 0, 1, 0],
+        [-k_s / m_s, k_s / m_s, -c_s / m_s, c_s / m_s, g],
+        [k_s / m_us, -(k_s + slope) / m_us, c_s / m_us, -c_s / m_us,
+         g - (f_a - slope * z_a) / m_us],
+        [0, 0, 0, 0, 0]])
+    x0 = np.array([start["z_s [m]"], start["z_us [m]"], start["v_s [m/s]"], start["v_us [m/s]"],
+                   1.0])
+
+    def state(t):
+        return expm(system * t) @ x0
+
+    grid = np.linspace(0.0, 0.2, 4001)[1:]  # the first crossing on a 50 us grid, then brentq
+    below = next(t for t in grid if state(t)[1] < release)
+    span = brentq(lambda t: state(t)[1] - release, below - 5e-5, below, xtol=1e-16)
+    expected = state(span)
+    assert release_sample["time [s]"] - start["time [s]"] == pytest.approx(span, rel=1e-9)
+    assert release_sample["v_us [m/s]"] == pytest.approx(expected[3], rel=2e-9)
+    assert release_sample["v_s [m/s]"] == pytest.approx(expected[2], rel=2e-9)
 
 
 # --- the rest criterion ----------------------------------------------------------------------

@@ -220,6 +220,17 @@ MUTATIONS = [
        "dwell: sinking again level with F_max, without the load tolerance (fast)",
        [(STAGES, "    sinks = force_max - pull\n", "    sinks = force_max\n", 1)],
        ["tests/test_engine_edges.py"]),
+    _m("fast-line-clipped-in-the-step",
+       "Wong's line clipped at zero in the right-hand side: a kink in the step across the "
+       "release (fast)",
+       [(ENGINE + "contact.py", "    return line_extended(line[0], line[1], line[2], z_us)\n",
+         "    return line_force(line[0], line[1], line[2], z_us)\n", 1)],
+       ["tests/test_physics_checks.py"]),
+    _m("reference-line-clipped-in-the-step",
+       "Wong's line clipped at zero in the right-hand side: a kink in the step across the "
+       "release (reference)",
+       [(REFERENCE, "self._rhs_free(line.extended)", "self._rhs_free(line)", 1)],
+       ["tests/test_physics_checks.py"]),
     _m("fast-sinkage-step-misses-the-dip",
        "sinkage: a step taken as eventless though the wheel's speed is least inside it (fast)",
        [(STAGES, "            and not stages[0, 3] < 0.0 <= stages[STAGES, 3])", ")", 1)],

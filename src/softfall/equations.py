@@ -179,7 +179,15 @@ def arc_force(theta_1, radius, width, pressure_coefficient, n, nodes, weights):
 def line_force(depth_a, force_a, slope, sinkage):
     """Wong's unloading and reloading line on the wheel (Eq. 7 carried to the wheel,
     docs/model.md): ``F = max(0, F_A - slope (z_A - z))`` [N] at sinkage z <= z_A."""
-    return np.maximum(0.0, force_a - slope * (depth_a - sinkage))
+    return np.maximum(0.0, line_extended(depth_a, force_a, slope, sinkage))
+
+
+def line_extended(depth_a, force_a, slope, sinkage):
+    """Wong's line carried on past its release, ``F_A - slope (z_A - z)`` [N]: what the engines
+    integrate on the line. Their stage on it ends at the release, so the values below zero
+    never reach a result; a step across the release then integrates a smooth line rather than
+    :func:`line_force`'s kink, where DOP853 loses its order."""
+    return force_a - slope * (depth_a - sinkage)
 
 
 def unloading_slope(force_a, pressure_a, depth_a, k_0, k_ua, tangent):
@@ -214,4 +222,4 @@ def _compile(functions):
 compiled = _compile([power, multipass_factor, density_law_units, density_law_moduli,
                      pressure_coefficient, geometry_factor, sinkage_modulus, contact_moduli,
                      fall_soil, contact_half_angle, triangular_force, triangular_exact_force,
-                     arc_force, line_force, unloading_slope, backward_tangent])
+                     arc_force, line_extended, line_force, unloading_slope, backward_tangent])

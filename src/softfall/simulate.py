@@ -356,7 +356,7 @@ class _ReferenceRun:
                       _event(lambda t, y: y[3], -1, start=t)]
         # the line is a spring, often stiffer than the virgin curve: its period bounds the step
         line_period = 2.0 * math.pi / math.sqrt((line.slope + self.k_s) / self.m_us)
-        solution, fired = self._integrate(ELASTIC, self._rhs_free(line), t, y,
+        solution, fired = self._integrate(ELASTIC, self._rhs_free(line.extended), t, y,
                                           [*events, _event(rest, +1)],
                                           min(self.max_step, STEP_FRACTION * line_period))
         t, y = solution.t[-1], solution.y[:, -1].copy()

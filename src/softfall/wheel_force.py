@@ -179,6 +179,11 @@ class UnloadingLine:
     def __call__(self, sinkage):
         return eq.line_force(self.depth, self.force, self.slope, np.asarray(sinkage, dtype=float))
 
+    def extended(self, sinkage):
+        """The line carried on past its release (:func:`softfall.equations.line_extended`)."""
+        return eq.line_extended(self.depth, self.force, self.slope,
+                                np.asarray(sinkage, dtype=float))
+
 
 def wong_unloading_line(law, contact: Contact, z_a: float, k_0: float, k_ua: float):
     """The wheel's unloading line from ``z_A`` and whether its slope had to be raised.

@@ -18,6 +18,7 @@ triangular_force, triangular_exact_force = compiled.triangular_force, \
     compiled.triangular_exact_force
 arc_force, backward_tangent = compiled.arc_force, compiled.backward_tangent
 unloading_slope, line_force = compiled.unloading_slope, compiled.line_force
+line_extended = compiled.line_extended
 
 
 #: soil_of_fall's argument types (see softfall.engine.cache.parts)
@@ -89,12 +90,12 @@ law_force = njit(**CALLED)(_law_force)  # elsewhere: a call, compiled once
 @njit(**INLINED)
 def stage_force(z_us, p, mode, surface, pressure_coefficient, k_z, line, nodes, weights):
     """Soil force on the wheel at depth z_us in a sinkage (virgin curve) or elastic (Wong's
-    line: depth z_A, force F_A, slope) stage. (Scalars rather than the soil's tuple: numba
-    passes the mixed tuple at ~100 ns a call.)"""
+    line: depth z_A, force F_A, slope; carried on past its release, where the stage ends) stage.
+    (Scalars rather than the soil's tuple: numba passes the mixed tuple at ~100 ns a call.)"""
     if mode == SINKAGE:
         return law_force_inlined(int(p[23]), z_us - surface, p[5], p[6], p[8],
                                  pressure_coefficient, k_z, nodes, weights)
-    return line_force(line[0], line[1], line[2], z_us)
+    return line_extended(line[0], line[1], line[2], z_us)
 
 
 @njit(**CALLED)
