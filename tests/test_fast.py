@@ -60,12 +60,13 @@ def disagreement(reference, fast):
 
 
 def test_engines_agree_on_200_random_scenarios():
-    # 1e-6 at rtol 1e-9, as the issue asks. Measured here: all 199 within 1e-6, the largest
-    # 9.4e-7, a chain of Wong's elastic bounces where the reference engine is the one off (9.4e-7
-    # against a run at rtol 1e-13; the fast engine 1.2e-9). Such chains amplify rounding, which
-    # differs between CPUs (numpy picks its SIMD kernels at run time), so a case over 1e-6 is let
-    # pass only if a tight run shows the fast engine within 1e-6 of it, and at most 3 may.
-    compared, judged_by_tight_run = 0, []
+    # 1e-6 at rtol 1e-9, as the issue asks. Measured here: all 199 within 1.6e-8 (median
+    # 3.6e-10), the largest two chains of Wong's elastic bounces, where the fast engine is within
+    # 4e-9 of a run at rtol 1e-13 and the reference 7e-9 and 1.7e-8. Such chains amplify
+    # rounding, which differs between CPUs (numpy picks its SIMD kernels at run time); 1e-6
+    # leaves them a factor of 60. (With Wong's line clipped at zero in the right-hand side,
+    # three chains came to 2.8e-7-9.4e-7, the reference off.)
+    compared = 0
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for scenario in random_scenarios(200, seed=7):
@@ -79,13 +80,9 @@ def test_engines_agree_on_200_random_scenarios():
             assert len(fast.falls) == len(reference.falls), scenario
             assert fast.termination == reference.termination, scenario
             assert fast.energy_residual < 1e-8
+            assert disagreement(reference, fast) < 1e-6, scenario
             compared += 1
-            if disagreement(reference, fast) >= 1e-6:
-                tight = replace(scenario, run=replace(scenario.run, rtol=1e-13))
-                assert disagreement(simulate(tight, engine="reference"), fast) < 1e-6, scenario
-                judged_by_tight_run.append(scenario.options.memory)
     assert compared >= 150
-    assert len(judged_by_tight_run) <= 3 and set(judged_by_tight_run) <= {"wong"}
 
 
 def unbounded_dwell(scenario, entry, force_max, duration):
