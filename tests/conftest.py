@@ -11,9 +11,13 @@ from helpers import EXAMPLES
 def pytest_configure(config):
     """Compile the fast engine (if its cache is cold) in a process of its own before the suite,
     as a first run does (in two processes at once): every process of the suite, this one too,
-    then loads it from the disk cache, and no test's time includes the compile."""
-    subprocess.run([sys.executable, "-c", "import softfall.fast as f; f.load_engine()"],
-                   check=True)
+    then loads it from the disk cache, and no test's time includes the compile. If that fails
+    (the bundled paper scenario it runs is rejected, say), the tests say what is wrong."""
+    warm_up = subprocess.run([sys.executable, "-c",
+                              "import softfall.fast as f; f.load_engine()"])
+    if warm_up.returncode != 0:
+        print(f"conftest: compiling the fast engine ahead failed (exit {warm_up.returncode}); "
+              "the tests compile it as they need it", file=sys.stderr)
 
 
 @pytest.fixture
