@@ -10,9 +10,10 @@ from scipy.integrate import solve_ivp
 
 from softfall import Options, Rover, Run, Scenario, Soil, Wheel, get_soil, simulate
 from softfall import fast as fast_engine
-from softfall.errors import SoftfallInputError
+from softfall.errors import SinkageBeyondRadiusError, SoftfallInputError
 
 from helpers import free_flight
+from independent import QuarterRover
 
 HOP = Scenario(
     rover=Rover(40.0, 10.0, 2e4, 200.0), wheel=Wheel(0.25, 0.20),
@@ -186,6 +187,27 @@ def test_a_trial_stage_past_the_radius_is_no_error():
     deepest = reference.falls["sinkage_max [m]"].max()
     assert 0.3 < deepest < scenario.wheel.radius
     assert fast.falls["sinkage_max [m]"].max() == pytest.approx(deepest, rel=1e-6)
+
+
+@pytest.mark.parametrize("radius", [0.08348, 0.0835, 0.083505])
+@pytest.mark.parametrize("engine", ["fast", "reference"])
+def test_a_deepest_point_past_the_radius_is_the_radius_error(radius, engine):
+    """An undamped heavy body on a wheel pushes it, at the third stop of its first fall, past
+    its radius (by 60-100 um: the fall's stops by :class:`independent.QuarterRover`, Eqs. 24-27
+    and Wong's line by hand, solve_ivp at rtol 1e-12). The step that held that deepest point
+    had passed the radius and come back above it by its end, where the radius's event is
+    checked: the fast engine, at rtol 1e-9, reported a deepest point of 0.08357 m on a 0.0835 m
+    wheel and ran on (a campaign case, A3001-2573, with its numbers rounded)."""
+    soil = Soil(name="s", n=0.98, k_c=-2.85e5, k_phi=3.04e6, cohesion=1.76e4, density=1309.0,
+                diameter_exponent=0.39, wong_k0=1.64e8, wong_kuA=0.0)
+    scenario = Scenario(rover=Rover(59.7, 22.4, 1.5e4, 0.0), wheel=Wheel(radius, 0.207),
+                        soil=soil, drop_height=0.231, gravity=3.71,
+                        options=Options(memory="wong"), run=Run(t_end=0.2, max_falls=2,
+                                                                rtol=1e-9))
+    stops = QuarterRover(scenario).first_falls(1)[0][0]
+    assert max(stops) > radius
+    with pytest.raises(SinkageBeyondRadiusError):
+        _quietly(scenario, engine)
 
 
 def test_a_dwell_that_begins_level_with_f_max_sinks_again_as_the_load_rises():

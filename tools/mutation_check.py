@@ -231,6 +231,12 @@ MUTATIONS = [
        "release (reference)",
        [(REFERENCE, "self._rhs_free(line.extended)", "self._rhs_free(line)", 1)],
        ["tests/test_physics_checks.py"]),
+    _m("fast-deepest-point-past-the-radius-unchecked",
+       "sinkage: a deepest point past the radius taken as a stop, its step having come back "
+       "above the radius (fast)",
+       [(STAGES, "    if fired == 1 or y[1] - state[S_SURFACE] >= p[5]:\n",
+         "    if fired == 1:\n", 1)],
+       ["tests/test_engine_edges.py"]),
     _m("fast-sinkage-step-misses-the-dip",
        "sinkage: a step taken as eventless though the wheel's speed is least inside it (fast)",
        [(STAGES, "            and not stages[0, 3] < 0.0 <= stages[STAGES, 3])", ")", 1)],

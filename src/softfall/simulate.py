@@ -256,7 +256,7 @@ class _ReferenceRun:
                 return (lambda t, y: self.sinkage(t, y, slowing=not slowing)), t, y
             t, y, fired = crossing[0], crossing[1].copy(), 0
         depth = y[1] - self.surface
-        if fired == 1:
+        if fired == 1 or depth >= self.radius:  # (a deepest point past it: passed in the step)
             raise beyond_radius(depth, self.radius)
         y[3] = 0.0
         fall = self.falls[-1]

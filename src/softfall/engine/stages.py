@@ -304,7 +304,9 @@ def sinkage_stage(p, nodes, weights, falls, samples, state, y, work):
     if fired < 0:
         finish(state)
         return
-    if fired == 1:
+    if fired == 1 or y[1] - state[S_SURFACE] >= p[5]:
+        # (the deepest point past the radius: the step that holds it passed the radius and came
+        # back above it before its end, where the radius's event is checked)
         finish(state, error=BEYOND_RADIUS)
         return
     t, surface, record = state[S_TIME], state[S_SURFACE], falls[int(state[S_COUNT]) - 1]
