@@ -210,6 +210,36 @@ def test_a_deepest_point_past_the_radius_is_the_radius_error(radius, engine):
         _quietly(scenario, engine)
 
 
+def test_the_reference_finds_a_hop_inside_one_step_of_its_ascent():
+    """Off a stiff Wong line (k_0 4.2e9 Pa/m) the wheel lifts off, rises 25 nm and touches the
+    line again 0.30 ms later, all inside one DOP853 step of the reference engine at rtol 1e-9,
+    whose ends see the wheel rising: its apex event saw no turn, and the wheel flew on through
+    the line (1 fall, not 2; a campaign case, A3001-1875). The fast engine at rtol 1e-9 and the
+    reference at 1e-13 give the hop: its touch to 1e-10 s and its apex to 1e-6 (both from the
+    dense output of the step that holds them)."""
+    soil = Soil(name="random", n=0.4690848660672966, k_c=1000.0, k_phi=828111.2308603073,
+                cohesion=220.0, density=1775.1532888824643, diameter_exponent=0.39,
+                multipass_k1=0.1178, multipass_k2=0.1672, multipass_k3=0.0348,
+                wong_k0=4231180375.1900516, wong_kuA=5607697230.454206)
+    scenario = Scenario(
+        rover=Rover(5.007998807153369, 1.8630569530239036, 26014.044559803162,
+                    558.5975441324988),
+        wheel=Wheel(0.07887858995771538, 0.5804477893729805), soil=soil,
+        drop_height=1.605262699591985, gravity=1.62,
+        options=Options(force_law="triangular-exact", memory="wong",
+                        slip=0.023284092009836277),
+        run=Run(t_end=0.0469, max_falls=2, rtol=1e-9))
+    tight = _quietly(replace(scenario, run=replace(scenario.run, rtol=1e-13)), "reference")
+    assert len(tight.falls) == 2
+    for engine in ("reference", "fast"):
+        falls = _quietly(scenario, engine).falls
+        assert len(falls) == 2, engine
+        assert falls["touch_time [s]"].iloc[1] == pytest.approx(
+            tight.falls["touch_time [s]"].iloc[1], abs=1e-10), engine
+        assert falls["flight_apex [m]"].iloc[0] == pytest.approx(
+            tight.falls["flight_apex [m]"].iloc[0], rel=1e-6), engine
+
+
 def test_a_dwell_that_begins_level_with_f_max_sinks_again_as_the_load_rises():
     """Both engines' dwell from a state of the wheel at rest at 20 mm with the load on it half
     the load tolerance (5e-10 of the weight) above F(s_max) and rising (the sprung mass moving

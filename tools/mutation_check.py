@@ -237,6 +237,12 @@ MUTATIONS = [
        [(STAGES, "    if fired == 1 or y[1] - state[S_SURFACE] >= p[5]:\n",
          "    if fired == 1:\n", 1)],
        ["tests/test_engine_edges.py"]),
+    _m("reference-ascent-blind-to-the-touch",
+       "flight: the ascent watches only for the apex, so a hop inside one step is flown "
+       "through (reference)",
+       [(REFERENCE, "            return past if past != 0.0 else -1e-300\n",
+         "            return -1.0\n", 1)],
+       ["tests/test_engine_edges.py"]),
     _m("fast-sinkage-step-misses-the-dip",
        "sinkage: a step taken as eventless though the wheel's speed is least inside it (fast)",
        [(STAGES, "            and not stages[0, 3] < 0.0 <= stages[STAGES, 3])", ")", 1)],

@@ -397,17 +397,34 @@ class _ReferenceRun:
         """Both masses fly (F = 0), in pieces between turns of the wheel, so that z_us is
         monotone in each: up to its highest point, then down to the touch or to a lowest point
         above the soil, and so on. The touch event then starts strictly below zero, and a touch
-        passed and left inside one step is found at the turn that follows it."""
+        passed and left inside one step is found at the turn that follows it; a hop whose apex
+        and touch fall inside one step of the ascent, at its touch (``back_down``)."""
         free = self._rhs_free(lambda z: 0.0)
         fall, liftoff_depth = self.falls[-1], y[1]
+
+        def record_apex(t, depth):
+            if np.isnan(fall["flight_apex"]) or liftoff_depth - depth > fall["flight_apex"]:
+                fall.update(flight_apex=liftoff_depth - depth, flight_apex_time=t)
+
+        def back_down(t, y):
+            """The touch while still ascending: a hop shorter than a step has its apex and its
+            way back down inside one step, whose ends see the wheel's speed below zero. (A
+            zero, the start to rounding, is not past it.)"""
+            past = y[1] - max(touch_depth, liftoff_depth)
+            return past if past != 0.0 else -1e-300
         while True:
             ascent, fired = self._integrate(PULL_OUT, free, t, y,
-                                            [_event(lambda t, y: y[3], +1, start=t)])
+                                            [_event(lambda t, y: y[3], +1, start=t),
+                                             _event(back_down, +1, start=t)])
             t, y = ascent.t[-1], ascent.y[:, -1].copy()
             if fired is None:
                 return None
-            if np.isnan(fall["flight_apex"]) or liftoff_depth - y[1] > fall["flight_apex"]:
-                fall.update(flight_apex=liftoff_depth - y[1], flight_apex_time=t)
+            if fired == 1:
+                apex = brentq(lambda s, dense=ascent.sol: dense(s)[3], ascent.t[-2], t, xtol=1e-15,
+                              rtol=4 * np.finfo(float).eps)
+                record_apex(apex, ascent.sol(apex)[1])
+                return self.touch, t, y
+            record_apex(t, y[1])
             descent, fired = self._integrate(
                 PULL_OUT, free, t, y,
                 [_event(lambda t, y: y[1] - touch_depth, +1, start=t),
