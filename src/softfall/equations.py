@@ -183,10 +183,11 @@ def line_force(depth_a, force_a, slope, sinkage):
 
 
 def line_extended(depth_a, force_a, slope, sinkage):
-    """Wong's line carried on past its release, ``F_A - slope (z_A - z)`` [N]: what the engines
-    integrate on the line. Their stage on it ends at the release, so the values below zero
-    never reach a result; a step across the release then integrates a smooth line rather than
-    :func:`line_force`'s kink, where DOP853 loses its order."""
+    """Wong's line (Eq. 7 carried to the wheel) on past its release, ``F_A - slope (z_A - z)``
+    [N], z and z_A [m], slope [N/m]: what the engines integrate on the line. Their stage on it
+    ends at the release, so the values below zero never reach a result; a step across the
+    release then integrates a smooth line rather than :func:`line_force`'s kink, where DOP853
+    loses its order."""
     return force_a - slope * (depth_a - sinkage)
 
 
