@@ -396,3 +396,60 @@ def test_flight_legs_find_the_first_event_of_an_integrated_flight():
         assert fired == kind, (row[:5], y, touch_depth, rising)
         assert state[S_TIME] == pytest.approx(at, abs=1e-8 * max(at, 1 / omega))
         checked += 1
+
+
+def _depth_at(rover, t0, y0, t_end, force):
+    """The wheel's depth at t_end, from state y0 at t0 under the soil force `force(z_us)`
+    (Eqs. 25-27, by :class:`independent.QuarterRover`'s right-hand side, solve_ivp at rtol
+    1e-12 with no event)."""
+    solution = solve_ivp(rover.free(force), (t0, t_end), y0, method="DOP853", rtol=1e-12,
+                         atol=1e-15)
+    assert solution.y[3, -1] > 0, "the check's cut must fall while the wheel still sinks"
+    return solution.y[1, -1]
+
+
+@pytest.mark.parametrize("engine", ["fast", "reference"])
+def test_a_run_cut_short_while_sinking_reports_the_depth_it_reached(paper, engine):
+    """A run whose t_end falls while the wheel still sinks had reported its last fall's deepest
+    sinkage as the sinkage at touch-down (0) and its largest force as NaN (both engines; 44 of
+    the 3,000 mixed baseline cases, and a study's rut depth with them). It now reports the
+    depth and force reached at t_end, and warns. Checked against the wheel's depth at t_end
+    integrated here (solve_ivp at rtol 1e-12, the law by hand) on the virgin curve (fall 1,
+    halfway to its first stop) and on Wong's line (fall 2, halfway down the line of fall 1).
+    Tolerance 1e-8 of the depth, as the engines run at rtol 1e-10, and of the force that
+    depth's tolerance allows on its curve or line."""
+    from independent import force_slope, soil_of_fall, wheel_force
+
+    paper = replace(paper, run=replace(paper.run, rtol=1e-10))
+    rover, soil = QuarterRover(paper), soil_of_fall(paper, 1)
+    y0 = np.array([0.0, 0.0, paper.touch_speed, paper.touch_speed])
+    stop, _ = rover.sink(0.0, y0, lambda z: wheel_force(paper, soil, z))
+    t_end = 0.5 * stop
+    depth = _depth_at(rover, 0.0, y0, t_end, lambda z: wheel_force(paper, soil, z))
+    wong = replace(paper, options=replace(paper.options, memory="wong"))
+    rover = QuarterRover(wong)
+    t, y, _, line = rover.fall(0.0, y0, soil, 0.0, "wong")
+    touch, y = rover.fly(t, y, y[1])
+    _, reloaded, _ = rover.on_line(touch, y, line)
+    wong_t_end = 0.5 * (touch + reloaded)
+
+    def on_line(z):
+        return line[1] - line[2] * (line[0] - z)
+
+    wong_depth = _depth_at(rover, touch, y, wong_t_end, on_line)
+    for scenario, cut, fall, expected in ((paper, t_end, 1, depth),
+                                          (wong, wong_t_end, 2, wong_depth)):
+        scenario = replace(scenario, run=replace(scenario.run, t_end=cut))
+        with pytest.warns(UserWarning, match=f"fall {fall}: the wheel was still sinking"):
+            result = simulate(scenario, engine=engine)
+        last = result.falls.iloc[-1]
+        assert result.termination == "t_end" and last["fall"] == fall
+        assert last["sinkage_max [m]"] == pytest.approx(expected, rel=1e-8)
+        assert last["sinkage_max_time [s]"] == pytest.approx(cut, rel=1e-12)
+        # the force to the depth's tolerance times the force's slope there (Wong's line is
+        # steep: 3.5e8 N/m against the virgin curve's ~1.5 F/s)
+        if fall == 1:
+            force, slope = wheel_force(scenario, soil, expected), force_slope(paper, soil, expected)
+        else:
+            force, slope = on_line(expected), line[2]
+        assert last["force_max [N]"] == pytest.approx(force, abs=slope * 1e-8 * expected)

@@ -9,6 +9,7 @@ import pytest
 from softfall import Options, Rover, Run, Scenario, Soil, Wheel, simulate
 from softfall.errors import (
     ContactAngleWarning,
+    CutShortWarning,
     ExtrapolationWarning,
     SoftfallInputError,
     UnloadingLineWarning,
@@ -91,6 +92,30 @@ def test_raised_unloading_line_worded_alike(paper):
         "wheel's unloading line to stay under the virgin curve; its slope was raised to the "
         "least that does (no energy is created)"]
     assert [category for category, _ in emitted] == [UnloadingLineWarning]
+
+
+def test_a_run_cut_short_while_sinking_is_worded_alike(paper, tmp_path):
+    """Fall 1 of the paper case sinks for 58 ms: a run to 10 ms ends with the wheel still
+    sinking. Both engines say so alike, and `run` as one line."""
+    from click.testing import CliRunner
+
+    from softfall.cli import main
+
+    cut = modified(paper, options={"soil_change": "none"}, run={"t_end": 0.01})
+    found = _both(cut)
+    (fast, emitted), (reference, _) = found["fast"], found["reference"]
+    message = ("fall 1: the wheel was still sinking when the run ended at t_end = 0.01 s; its "
+               "sinkage_max and force_max are those it had reached by then, not its deepest "
+               "point (a later run.t_end gives that)")
+    assert fast.warnings == reference.warnings == [message]
+    assert [category for category, _ in emitted] == [CutShortWarning]
+    text = (EXAMPLES / "paper.toml").read_text()
+    assert '"t_end [s]" = 3.0' in text
+    (tmp_path / "cut.toml").write_text(text.replace('"t_end [s]" = 3.0', '"t_end [s]" = 0.01'))
+    run = CliRunner().invoke(main, ["run", str(tmp_path / "cut.toml")])
+    assert run.exit_code == 0, (run.output, run.exception)
+    assert [line for line in run.stderr.splitlines() if "still sinking" in line] == [
+        f"warning: {message}"]
 
 
 def test_the_command_line_prints_a_warning_of_loading_as_one_line(tmp_path):

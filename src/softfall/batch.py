@@ -220,8 +220,9 @@ def batch_dataset(cases, falls, summary):
                      {"flag_values": list(range(len(fast.ERRORS))),
                       "flag_meanings": " ".join(fast.ERRORS)})
     data["warnings"] = ("case", summary[:, 3].astype(np.int8),
-                        {"flag_masks": [1, 2, 4], "flag_meanings":
-                         "contact_past_45_degrees density_law_extrapolated unloading_line_raised"})
+                        {"flag_masks": [1, 2, 4, 8], "flag_meanings":
+                         "contact_past_45_degrees density_law_extrapolated unloading_line_raised "
+                         "cut_short_sinking"})
     data["energy_residual"] = ("case", summary[:, 4], {"units": "1"})
     data["work_damper"] = ("case", summary[:, 6], {"units": "J"})
     coords = {"case": np.arange(len(cases)), "fall": np.arange(1, falls.shape[1] + 1)}

@@ -21,6 +21,7 @@ from rich.table import Table
 
 from .errors import (
     ContactAngleWarning,
+    CutShortWarning,
     ExtrapolationWarning,
     SoftfallInputError,
     UnloadingLineWarning,
@@ -54,7 +55,7 @@ SHOWN_COLUMNS = (
 
 #: softfall's own warnings (a fitted law used outside its range, the contact past 45 degrees,
 #: Wong's line raised): a command prints each as one line, as it does its other messages.
-OWN_WARNINGS = (ContactAngleWarning, ExtrapolationWarning, UnloadingLineWarning)
+OWN_WARNINGS = (ContactAngleWarning, CutShortWarning, ExtrapolationWarning, UnloadingLineWarning)
 
 
 def say_error(message: str) -> None:

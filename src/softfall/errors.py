@@ -24,3 +24,8 @@ class ExtrapolationWarning(UserWarning):
 
 class UnloadingLineWarning(UserWarning):
     """Wong's unloading stiffness was too soft to keep the soil from giving back energy."""
+
+
+class CutShortWarning(UserWarning):
+    """The run ended at ``t_end`` with the wheel still sinking: its last fall's deepest point
+    was not reached, and its ``sinkage_max`` and ``force_max`` are those it had reached."""

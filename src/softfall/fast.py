@@ -42,6 +42,7 @@ from .engine.driver import simulate_case, simulate_rows
 from .engine.layout import (  # noqa: F401 (the engine's layout, used through this module)
     BAD_ARRAYS,
     BEYOND_RADIUS,
+    CUT_SINKING,
     ERRORS,
     FALL_FIELDS,
     LAWS,
@@ -158,15 +159,19 @@ def check_run_lengths(rows: np.ndarray, where) -> None:
         check_run_length(where(index), float(t_end[index]), float(periods[index]))
 
 
-def _line_raised(flags: int, scenario) -> list:
-    """``(message, category)`` of the one warning a run's flags tell that its per-fall table
-    does not (the others come from the table: :func:`softfall.results.fall_warnings`)."""
-    from .errors import UnloadingLineWarning
-    from .results import unloading_line_message
+def _flag_warnings(flags: int, scenario, count: int) -> list:
+    """``(message, category)`` of the warnings a run's flags tell that its per-fall table does
+    not (the others come from the table: :func:`softfall.results.fall_warnings`); `count`: its
+    falls."""
+    from .errors import CutShortWarning, UnloadingLineWarning
+    from .results import cut_short_message, unloading_line_message
 
+    found = []
     if flags & LINE_RAISED:
-        return [(unloading_line_message(scenario.soil.name), UnloadingLineWarning)]
-    return []
+        found.append((unloading_line_message(scenario.soil.name), UnloadingLineWarning))
+    if flags & CUT_SINKING:
+        found.append((cut_short_message(count, scenario.run.t_end), CutShortWarning))
+    return found
 
 
 def raise_for(error: int, scenario, falls) -> None:
@@ -216,4 +221,4 @@ def simulate_fast(scenario, samples: int = 4096):
     data = np.vstack([first, buffer[:recorded]])
     return build_result(scenario, dict(zip(SAMPLE_FIELDS, data.T, strict=True)),
                         dict(zip(FALL_FIELDS, falls[:count].T, strict=True)),
-                        TERMINATIONS[termination], _line_raised(flags, scenario), "fast")
+                        TERMINATIONS[termination], _flag_warnings(flags, scenario, count), "fast")

@@ -355,6 +355,13 @@ def unloading_line_message(soil_name: str) -> str:
             "the least that does (no energy is created)")
 
 
+def cut_short_message(fall: int, t_end: float) -> str:
+    """The warning of a run that ended at t_end with the wheel still sinking (both engines)."""
+    return (f"fall {fall}: the wheel was still sinking when the run ended at t_end = "
+            f"{t_end:g} s; its sinkage_max and force_max are those it had reached by then, not "
+            "its deepest point (a later run.t_end gives that)")
+
+
 def fall_warnings(scenario, falls) -> list[tuple[str, type[Warning]]]:
     """``(message, category)`` of each fall's warnings, from the per-fall values (`falls` maps
     ``fall``, ``density`` and ``sinkage_max`` to one value per fall), so that both engines word

@@ -20,8 +20,14 @@ import pandas as pd
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from .errors import SoftfallInputError, UnloadingLineWarning
-from .results import STAGES, SimulationResult, build_result, unloading_line_message
+from .errors import CutShortWarning, SoftfallInputError, UnloadingLineWarning
+from .results import (
+    STAGES,
+    SimulationResult,
+    build_result,
+    cut_short_message,
+    unloading_line_message,
+)
 from .rules import check_run_length
 from .scenario import Scenario
 from .soil_change import soil_of_fall
@@ -248,7 +254,9 @@ class _ReferenceRun:
              _event(lambda t, y: rhs(t, y)[3], +1 if slowing else -1, start=t)],
         )
         t, y = solution.t[-1], solution.y[:, -1].copy()
-        if fired is None:
+        if fired is None:  # t_end with the wheel still sinking: the depth it reached
+            self._cut_short()
+            self._reach_depth(t, y)
             return None
         if fired == 2:
             crossing = self._crossed_before_turn(solution, lambda y: -y[3]) if slowing else None
@@ -259,19 +267,29 @@ class _ReferenceRun:
         if fired == 1 or depth >= self.radius:  # (a deepest point past it: passed in the step)
             raise beyond_radius(depth, self.radius)
         y[3] = 0.0
-        fall = self.falls[-1]
-        if depth >= fall["sinkage_max"]:
-            fall.update(sinkage_max=depth, sinkage_max_time=t,
-                        force_max=float(self.virgin_force(y[1])))
-        self._check_contact_angle(depth)
+        self._reach_depth(t, y)
         self.deepest = max(self.deepest, y[1])
         if self.memory == "wong":
             self._set_elastic_line(y[1])
             return self.elastic, t, y
         if self.load(y) < -self.load_tolerance:
-            fall.update(dwell_start=t, dwell_end=t)
+            self.falls[-1].update(dwell_start=t, dwell_end=t)
             return self.liftoff, t, y
         return self.dwell, t, y
+
+    def _reach_depth(self, t, y):
+        """The wheel at depth y[1] on the virgin curve at time t: the fall's deepest sinkage
+        and its force if deeper than so far, and its contact angle checked."""
+        depth, fall = y[1] - self.surface, self.falls[-1]
+        if depth >= fall["sinkage_max"]:
+            fall.update(sinkage_max=depth, sinkage_max_time=t,
+                        force_max=float(self.virgin_force(y[1])))
+        self._check_contact_angle(depth)
+
+    def _cut_short(self):
+        """The run ends at t_end with the wheel still sinking: the fall's deepest point is not
+        reached (a warning)."""
+        self.warnings.append((cut_short_message(len(self.falls), self.t_end), CutShortWarning))
 
     def _check_contact_angle(self, depth):
         """Refuse a contact past 45 degrees under a triangular law with ``wide_contact =
@@ -361,6 +379,9 @@ class _ReferenceRun:
                                           min(self.max_step, STEP_FRACTION * line_period))
         t, y = solution.t[-1], solution.y[:, -1].copy()
         if fired is None:
+            if not ascending:  # t_end with the wheel still going down the line
+                self._cut_short()
+                self._deepest_on_line(t, y)
             return None
         if fired == 2:
             return self.finish("rest", t)
@@ -374,10 +395,16 @@ class _ReferenceRun:
             return (self.liftoff, self.elastic_down)[fired], t, y
         if fired == 0:
             return self.sinkage, t, y
-        fall = self.falls[-1]  # the deepest point of a swing on the line
-        if y[1] > fall["sinkage_max"]:
-            fall.update(sinkage_max=y[1], sinkage_max_time=t, force_max=float(line(y[1])))
+        self._deepest_on_line(t, y)  # the deepest point of a swing on the line
         return self.elastic, t, y
+
+    def _deepest_on_line(self, t, y):
+        """The wheel at depth y[1] on Wong's line at time t: the fall's deepest sinkage and its
+        force if deeper than so far."""
+        fall = self.falls[-1]
+        if y[1] > fall["sinkage_max"]:
+            fall.update(sinkage_max=y[1], sinkage_max_time=t,
+                        force_max=float(self.elastic_line(y[1])))
 
     def liftoff(self, t, y):
         """The wheel leaves the soil: the fall's contact ends and the soil of the next fall is

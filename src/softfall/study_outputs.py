@@ -22,7 +22,8 @@ The outputs (:data:`OUTPUTS`, SI units):
     for fall 1) plus its sinkage from touch-down to the deepest point (``sinkage_max -
     sinkage_touch``, which holds whichever surface the memory counts sinkage from). Under the
     ``wong`` memory the soil then springs back elastically from it (Eq. 7), by at most
-    ``p_A / k_A``;
+    ``p_A / k_A``. A run that ended at ``t_end`` with the wheel still sinking: the depth it had
+    reached by then;
 ``work_soil_total`` [J]
     the work of the soil force summed over every fall (energy the soil took);
 ``work_damper_total`` [J]

@@ -39,8 +39,8 @@ T_END, MAX_FALLS, REST = 0, 1, 2  # codes of TERMINATIONS
 ERRORS = ("none", "sinkage_beyond_radius", "contact_past_45_degrees", "step_budget",
           "bad_arrays")
 BEYOND_RADIUS, WIDE_CONTACT_ERROR, STEP_BUDGET, BAD_ARRAYS = 1, 2, 3, 4  # codes of ERRORS
-#: Warning flags (bits).
-WIDE_CONTACT, EXTRAPOLATED, LINE_RAISED = 1, 2, 4
+#: Warning flags (bits). CUT_SINKING: the run ended at t_end with the wheel still going down.
+WIDE_CONTACT, EXTRAPOLATED, LINE_RAISED, CUT_SINKING = 1, 2, 4, 8
 #: Stages (the codes of softfall.results.STAGES); DONE: the run has ended.
 SINKAGE, DWELL, PULL_OUT, ELASTIC, DONE = 1, 2, 3, 4, 5
 

@@ -38,6 +38,7 @@ from .events import (
 from .layout import (
     BEYOND_RADIUS,
     CALLED,
+    CUT_SINKING,
     DONE,
     DWELL,
     ELASTIC,
@@ -297,11 +298,35 @@ def integrate(p, nodes, weights, samples, state, state_vector, work):
 
 
 @njit(**CALLED)
+def reach_depth(p, nodes, weights, record, state, depth):
+    """The wheel `depth` [m] below its fall's surface on the virgin curve, at the state's time:
+    the fall's deepest sinkage and its force (in its `record`) if deeper than the record's, and
+    its contact half-angle checked (past 45 degrees under a triangular law: flagged, or the
+    run's error under wide_contact = 'error'). Returns whether the run goes on."""
+    law, radius = int(p[23]), p[5]
+    if depth >= record[F_SINKAGE_MAX] or math.isnan(record[F_FORCE_MAX]):
+        record[F_SINKAGE_MAX], record[F_SINKAGE_MAX_TIME] = depth, state[S_TIME]
+        record[F_FORCE_MAX] = law_force(law, depth, radius, p[6], p[8],
+                                        state[S_PRESSURE_COEFFICIENT], state[S_K_Z], nodes,
+                                        weights)
+    if law != 2 and depth > radius * (1.0 - math.cos(math.pi / 4)):
+        if p[27] != 0:
+            finish(state, error=WIDE_CONTACT_ERROR)
+            return False
+        state[S_FLAGS] = int(state[S_FLAGS]) | WIDE_CONTACT
+    return True
+
+
+@njit(**CALLED)
 def sinkage_stage(p, nodes, weights, falls, samples, state, y, work):
     """The wheel sinks on the virgin curve to its deepest point; then Wong's line (memory
     "wong"), pull-out (the load pulls the wheel up) or dwell."""
     fired = integrate(p, nodes, weights, samples, state, y, work)
+    record = falls[int(state[S_COUNT]) - 1]
     if fired < 0:
+        if state[S_ERROR] == 0:  # t_end with the wheel still sinking: the depth it reached
+            state[S_FLAGS] = int(state[S_FLAGS]) | CUT_SINKING
+            reach_depth(p, nodes, weights, record, state, y[1] - state[S_SURFACE])
         finish(state)
         return
     if fired == 1 or y[1] - state[S_SURFACE] >= p[5]:
@@ -309,20 +334,11 @@ def sinkage_stage(p, nodes, weights, falls, samples, state, y, work):
         # back above it before its end, where the radius's event is checked)
         finish(state, error=BEYOND_RADIUS)
         return
-    t, surface, record = state[S_TIME], state[S_SURFACE], falls[int(state[S_COUNT]) - 1]
-    radius, n, law = p[5], p[8], int(p[23])
+    t, surface = state[S_TIME], state[S_SURFACE]
     pressure_coefficient, k_z = state[S_PRESSURE_COEFFICIENT], state[S_K_Z]
     y[3] = 0.0
-    depth = y[1] - surface
-    if depth >= record[F_SINKAGE_MAX] or math.isnan(record[F_FORCE_MAX]):
-        record[F_SINKAGE_MAX], record[F_SINKAGE_MAX_TIME] = depth, t
-        record[F_FORCE_MAX] = law_force(law, depth, radius, p[6], n, pressure_coefficient, k_z,
-                                        nodes, weights)
-    if law != 2 and depth > radius * (1.0 - math.cos(math.pi / 4)):
-        if p[27] != 0:
-            finish(state, error=WIDE_CONTACT_ERROR)
-            return
-        state[S_FLAGS] = int(state[S_FLAGS]) | WIDE_CONTACT
+    if not reach_depth(p, nodes, weights, record, state, y[1] - surface):
+        return
     state[S_DEEPEST] = max(state[S_DEEPEST], y[1])
     if int(p[24]) == 2:  # Wong's unloading line from z_A
         force, slope, raised = unloading_line(p, y[1], pressure_coefficient, k_z, nodes, weights)
@@ -354,13 +370,17 @@ def elastic_stage(p, nodes, weights, falls, samples, state, y, work):
         return
     fired = integrate(p, nodes, weights, samples, state, y, work)
     ascending = state[S_ASCENDING] != 0
+    record = falls[int(state[S_COUNT]) - 1]
+    cut = fired < 0 and not ascending and state[S_ERROR] == 0
+    if cut:  # t_end with the wheel still going down the line
+        state[S_FLAGS] = int(state[S_FLAGS]) | CUT_SINKING
+    if (fired == 1 or cut) and not ascending and y[1] > record[F_SINKAGE_MAX]:
+        # the deepest point of a swing on the line (or the depth it reached by t_end)
+        record[F_SINKAGE_MAX], record[F_SINKAGE_MAX_TIME] = y[1], state[S_TIME]
+        record[F_FORCE_MAX] = line_force(line[0], line[1], line[2], y[1])
     if fired < 0 or fired == 2:
         finish(state, REST if fired == 2 else 0)
     elif fired == 1:
-        record = falls[int(state[S_COUNT]) - 1]
-        if not ascending and y[1] > record[F_SINKAGE_MAX]:
-            record[F_SINKAGE_MAX], record[F_SINKAGE_MAX_TIME] = y[1], state[S_TIME]
-            record[F_FORCE_MAX] = line_force(line[0], line[1], line[2], y[1])
         state[S_ASCENDING] = 0.0 if ascending else 1.0
     else:
         state[S_STAGE] = PULL_OUT if ascending else SINKAGE
