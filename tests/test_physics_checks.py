@@ -207,6 +207,48 @@ def test_wong_line_raised_to_stay_under_the_virgin_curve(n, release_fraction, si
                                                     abs=1e-9 * z_a)
 
 
+@pytest.mark.parametrize("law", ["triangular", "triangular-exact", "bekker-arc"])
+def test_a_raised_wong_line_is_a_smooth_function_of_its_depth(law):
+    """Where Wong's slope is raised to the virgin curve's tangent, the slope is a smooth
+    function of z_A: moving z_A by up to 20 ulp (4.4e-15 of it) may move it by about as much
+    (|d ln S / d ln z_A| is of order one), so both engines' slopes over those z_A must lie
+    within 1e-13 of each other, and agree with the larger of the secant and the tangent by
+    hand (:func:`independent.force_slope`, a central difference; tolerance 1e-9, measured
+    1.7e-11). A backward difference of the force had made them jitter by 4e-9 to 4.4e-8 and
+    put them 4e-10 to 3.1e-8 off (a campaign case, A3001-2037, whose soil this is: a bounce
+    chain amplified that to 1.2e-5 by fall 13)."""
+    from softfall.engine.contact import unloading_line
+    from softfall.fast import parameters_of, quadrature
+    from softfall.soil_change import soil_of_fall
+    from softfall.wheel_force import FORCE_LAWS, wong_unloading_line
+
+    soil = Soil(name="A3001-2037", n=1.106708224029179, k_c=1000.0, k_phi=66087826.9172071,
+                cohesion=10484.063867760853, density=1415.2128916495494,
+                diameter_exponent=0.39, wong_k0=1e6, wong_kuA=63601078.68782648, **MULTIPASS)
+    given = Scenario(rover=Rover(28.86, 54.15, 68094.0, 47.79), wheel=Wheel(0.995, 0.0497),
+                     soil=soil, drop_height=0.0084, gravity=1.62,
+                     options=Options(force_law=law, memory="wong", soil_change="reece"),
+                     run=Run(t_end=1.0, max_falls=2))
+    contact = soil_of_fall(soil, 1, 0.995, 0.0497, 1.62, "reece", 0.0, False).contact
+    row, (nodes, weights) = parameters_of(given), quadrature(soil.n, law)
+    z_a = 0.00378899665281187  # fall 1's deepest point there
+    slopes = {"reference": [], "fast": []}
+    for k in range(-20, 21):
+        z = z_a * (1 + k * 2.2e-16)
+        line, raised = wong_unloading_line(FORCE_LAWS[law], contact, z, soil.wong_k0,
+                                           soil.wong_kuA)
+        slopes["reference"].append(line.slope)
+        slopes["fast"].append(unloading_line(row, z, contact.pressure_coefficient,
+                                             contact.k_z, nodes, weights)[1])
+        assert raised
+    fall_soil = independent.soil_of_fall(given, 1)
+    by_hand = max(independent.wheel_force(given, fall_soil, z_a) / z_a,
+                  independent.force_slope(given, fall_soil, z_a))
+    for engine, values in slopes.items():
+        assert np.ptp(values) <= 1e-13 * by_hand, engine
+        assert values[20] == pytest.approx(by_hand, rel=1e-9), engine
+
+
 @pytest.mark.parametrize("k_0", [1e7, 1e9])
 def test_release_from_wongs_line_matches_its_closed_form(k_0, simulate):
     # On Wong's line the soil is a linear spring, F = F_A - S (z_A - z), so the quarter rover's

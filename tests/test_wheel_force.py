@@ -9,6 +9,7 @@ from scipy.integrate import quad
 from softfall import get_soil
 from softfall.errors import SinkageBeyondRadiusError
 from softfall.wheel_force import (
+    FORCE_LAW_SLOPES,
     bekker_arc_small_angle_factor,
     contact_from_bekker,
     geometry_factor,
@@ -78,6 +79,21 @@ def test_bekker_arc_matches_adaptive_quadrature(name, depth):
     reference = 2 * b * r * contact.pressure_coefficient * quad(
         integrand, 0, theta_1, epsabs=0, epsrel=1e-13, limit=200)[0]
     assert normal_force_bekker_arc(depth, contact) == pytest.approx(reference, rel=1e-11)
+
+
+@pytest.mark.parametrize("law", list(FORCE_LAW_SLOPES), ids=lambda law: law.__name__)
+@pytest.mark.parametrize("name", ["dry-sand", "clay"])
+@pytest.mark.parametrize("depth", [1e-5, 0.01, 0.12, 0.199])
+def test_each_laws_slope_integrates_to_its_rise(law, name, depth):
+    """The closed-form dF/ds (which raises Wong's line to the tangent) integrated by adaptive
+    quadrature over [depth/2, depth] must give the law's rise F(depth) - F(depth/2), a second
+    method. Tolerance 1e-12 of F(depth), ten times quad's epsrel (measured: at most 2.5e-15)."""
+    _, contact = _contact(name)
+    slope = FORCE_LAW_SLOPES[law]
+    rise = quad(lambda s: float(slope(s, law(s, contact), contact)), depth / 2, depth,
+                epsabs=0, epsrel=1e-13, limit=200)[0]
+    force = law(depth, contact)
+    assert rise == pytest.approx(force - law(depth / 2, contact), abs=1e-12 * force)
 
 
 def test_bekker_arc_small_sinkage_closed_form():

@@ -132,13 +132,21 @@ def fall_soil(fall, changing, density_law, gravity_scaling, slip, k_1, k_2, k_3,
 
 
 def contact_half_angle(sinkage, radius):
-    r"""Contact half-angle :math:`\theta_1 = \arccos(1 - s/r)` [rad] (Eq. 18's geometry)."""
-    return np.arccos(1.0 - sinkage / radius)
+    r"""Contact half-angle :math:`\theta_1 = \arccos(1 - s/r)` [rad] (Eq. 18's geometry), as
+    :math:`2 \arcsin\sqrt{s/(2r)}` (:math:`1 - \cos\theta_1 = 2 \sin^2(\theta_1/2)`): the
+    arccos of a number near 1 keeps only ~1e-16 r/s of theta_1, the arcsin all of it."""
+    return 2.0 * np.arcsin(np.sqrt(0.5 * sinkage / radius))
 
 
 def triangular_force(sinkage, k_z, n):
     """The paper's wheel force, Eq. (24): ``F = k_z s^(n+1/2)`` [N], s > 0."""
     return k_z * power(sinkage, n + 0.5)
+
+
+def triangular_slope(force, sinkage, n):
+    """dF/ds of Eq. (24) [N/m] at sinkage s > 0 [m] where the force is `force` [N]:
+    ``(n + 1/2) F / s``."""
+    return (n + 0.5) * force / sinkage
 
 
 def triangle_work(force_max, sinkage_max, sinkage_touch):
@@ -153,6 +161,13 @@ def triangular_exact_force(sinkage, theta_1, width, pressure_coefficient, n):
     :math:`S_m = K s^n` (``r b S_m 2 (1 - \cos\theta_1)/\theta_1``, ``1 - \cos\theta_1 = s/r``);
     theta_1 > 0."""
     return 2.0 * width * pressure_coefficient * power(sinkage, n + 1.0) / theta_1
+
+
+def triangular_exact_slope(force, sinkage, theta_1, radius, n):
+    r"""dF/ds of :func:`triangular_exact_force` [N/m] at sinkage s > 0 [m] where the force is
+    `force` [N]: :math:`F ((n+1)/s - \theta_1'/\theta_1)` with
+    :math:`\theta_1' = d\theta_1/ds = 1/(r \sin\theta_1)`."""
+    return force * ((n + 1.0) / sinkage - 1.0 / (theta_1 * radius * np.sin(theta_1)))
 
 
 def arc_force(theta_1, radius, width, pressure_coefficient, n, nodes, weights):
@@ -174,6 +189,31 @@ def arc_force(theta_1, radius, width, pressure_coefficient, n, nodes, weights):
             np.sin(half_gap) / half_gap)
         total += weights[i] * power(radius * smooth, n) * np.cos(theta_1 * u)
     return width * radius * pressure_coefficient * theta_1 * total
+
+
+def arc_slope(theta_1, radius, width, pressure_coefficient, n, nodes, weights):
+    r"""dF/ds of :func:`arc_force` [N/m], theta_1 > 0: its derivative in theta_1 times
+    :math:`d\theta_1/ds = 1/(r \sin\theta_1)`. With :math:`F = b r K \theta_1 \sum w_i g_i`,
+    :math:`g_i = (r\,\mathrm{smooth}_i)^n \cos(\theta_1 u_i)` and
+    :math:`\mathrm{smooth}_i = \sin(a_i\theta_1) \sin(c_i\theta_1) / (2 c_i)`
+    (:math:`a_i = (1 + u_i)/2`, :math:`c_i = (1 - x_i)/4`),
+
+    .. math:: \frac{d(\theta_1 g_i)}{d\theta_1} = (r\,\mathrm{smooth}_i)^n \left[\cos(\theta_1
+              u_i) (1 + n (a_i\theta_1 \cot a_i\theta_1 + c_i\theta_1 \cot c_i\theta_1))
+              - \theta_1 u_i \sin(\theta_1 u_i)\right]
+
+    at the same nodes: the derivative is the same weight :math:`(1-x)^n` times an analytic
+    function, which the same Gauss-Jacobi rule integrates as exactly."""
+    total = 0.0 * theta_1
+    for i in range(nodes.size):
+        x = nodes[i]
+        u = 0.5 * (1.0 + x)
+        angle, half_gap = theta_1 * (1.0 + u) / 2.0, theta_1 * (1.0 - x) / 4.0
+        smooth = 2.0 * np.sin(angle) * (theta_1 / 4.0) * (np.sin(half_gap) / half_gap)
+        log_slope = angle / np.tan(angle) + half_gap / np.tan(half_gap)
+        total += weights[i] * power(radius * smooth, n) * (
+            np.cos(theta_1 * u) * (1.0 + n * log_slope) - theta_1 * u * np.sin(theta_1 * u))
+    return width * pressure_coefficient * total / np.sin(theta_1)
 
 
 def line_force(depth_a, force_a, slope, sinkage):
@@ -200,12 +240,6 @@ def unloading_slope(force_a, pressure_a, depth_a, k_0, k_ua, tangent):
     return max(slope, floor), slope < floor
 
 
-def backward_tangent(force_a, force_1, force_2, step):
-    """dF/dz at z_A from F there and one and two `step` below: a second-order backward
-    difference, never past z_A."""
-    return (3.0 * force_a - 4.0 * force_1 + force_2) / (2.0 * step)
-
-
 def _compile(functions):
     """numba versions of `functions`, in a namespace of their own where the names of the others
     are their compiled versions too."""
@@ -222,5 +256,6 @@ def _compile(functions):
 #: The equations compiled for scalars, for the fast engine.
 compiled = _compile([power, multipass_factor, density_law_units, density_law_moduli,
                      pressure_coefficient, geometry_factor, sinkage_modulus, contact_moduli,
-                     fall_soil, contact_half_angle, triangular_force, triangular_exact_force,
-                     arc_force, line_extended, line_force, unloading_slope, backward_tangent])
+                     fall_soil, contact_half_angle, triangular_force, triangular_slope,
+                     triangular_exact_force, triangular_exact_slope, arc_force, arc_slope,
+                     line_extended, line_force, unloading_slope])

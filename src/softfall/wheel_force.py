@@ -155,6 +155,30 @@ FORCE_LAWS = {
     "bekker-arc": normal_force_bekker_arc,
 }
 
+def _slope_triangular(sinkage, force, contact: Contact):
+    return eq.triangular_slope(force, sinkage, contact.n)
+
+
+def _slope_triangular_exact(sinkage, force, contact: Contact):
+    theta_1 = contact_half_angle(sinkage, contact.radius)
+    return eq.triangular_exact_slope(force, sinkage, theta_1, contact.radius, contact.n)
+
+
+def _slope_bekker_arc(sinkage, force, contact: Contact):
+    theta_1 = contact_half_angle(sinkage, contact.radius)
+    x, w = jacobi_rule(float(contact.n), ARC_QUADRATURE_NODES)
+    return eq.arc_slope(theta_1, contact.radius, contact.width, contact.pressure_coefficient,
+                        contact.n, x, w)
+
+
+#: The slope dF/ds [N/m] of each law of FORCE_LAWS (keyed by it), in closed form, at sinkage
+#: s > 0 [m] where its force is F [N]: ``(s, F, Contact)``.
+FORCE_LAW_SLOPES = {
+    normal_force_triangular: _slope_triangular,
+    normal_force_triangular_exact: _slope_triangular_exact,
+    normal_force_bekker_arc: _slope_bekker_arc,
+}
+
 #: Laws that rest on the triangular stress distribution, valid up to 45 degrees.
 TRIANGULAR_LAWS = ("triangular", "triangular-exact")
 
@@ -197,9 +221,7 @@ def wong_unloading_line(law, contact: Contact, z_a: float, k_0: float, k_ua: flo
     of the two, the least that keeps the line under the virgin curve; the paper is silent on it.
     """
     force_a = float(law(z_a, contact))
-    step = 1e-6 * z_a  # second-order backward difference, never past z_A
-    tangent = eq.backward_tangent(force_a, float(law(z_a - step, contact)),
-                                          float(law(z_a - 2 * step, contact)), step)
+    tangent = float(FORCE_LAW_SLOPES[law](z_a, force_a, contact))
     slope, raised = eq.unloading_slope(
         force_a, float(eq.power(z_a, contact.n)) * contact.pressure_coefficient, z_a,
         k_0, k_ua, tangent)

@@ -16,7 +16,9 @@ fall_soil, power, contact_half_angle = compiled.fall_soil, compiled.power, \
     compiled.contact_half_angle
 triangular_force, triangular_exact_force = compiled.triangular_force, \
     compiled.triangular_exact_force
-arc_force, backward_tangent = compiled.arc_force, compiled.backward_tangent
+arc_force, arc_slope = compiled.arc_force, compiled.arc_slope
+triangular_slope, triangular_exact_slope = compiled.triangular_slope, \
+    compiled.triangular_exact_slope
 unloading_slope, line_force = compiled.unloading_slope, compiled.line_force
 line_extended = compiled.line_extended
 
@@ -101,15 +103,18 @@ def stage_force(z_us, p, mode, surface, pressure_coefficient, k_z, line, nodes, 
 @njit(**CALLED)
 def unloading_line(p, depth, pressure_coefficient, k_z, nodes, weights):
     """Wong's unloading line on the wheel from depth z_A [m] of a case `p` (Eq. 8, slope raised
-    where it would cross the virgin curve): (F_A, slope, raised)."""
+    where it would cross the virgin curve, to its secant or its tangent, in closed form):
+    (F_A, slope, raised)."""
     law, radius, width, n = int(p[23]), p[5], p[6], p[8]
     force = law_force(law, depth, radius, width, n, pressure_coefficient, k_z, nodes, weights)
-    step = 1e-6 * depth
-    tangent = backward_tangent(
-        force, law_force(law, depth - step, radius, width, n, pressure_coefficient, k_z, nodes,
-                         weights),
-        law_force(law, depth - 2 * step, radius, width, n, pressure_coefficient, k_z, nodes,
-                  weights), step)
+    if law == 0:
+        tangent = triangular_slope(force, depth, n)
+    else:
+        theta_1 = contact_half_angle(min(depth, radius), radius)
+        if law == 1:
+            tangent = triangular_exact_slope(force, depth, theta_1, radius, n)
+        else:
+            tangent = arc_slope(theta_1, radius, width, pressure_coefficient, n, nodes, weights)
     slope, raised = unloading_slope(force, pressure_coefficient * power(depth, n), depth,
                                        p[17], p[18], tangent)
     return force, slope, raised
