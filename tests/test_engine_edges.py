@@ -210,25 +210,46 @@ def test_a_deepest_point_past_the_radius_is_the_radius_error(radius, engine):
         _quietly(scenario, engine)
 
 
-def test_the_reference_finds_a_hop_inside_one_step_of_its_ascent():
-    """Off a stiff Wong line (k_0 4.2e9 Pa/m) the wheel lifts off, rises 25 nm and touches the
-    line again 0.30 ms later, all inside one DOP853 step of the reference engine at rtol 1e-9,
-    whose ends see the wheel rising: its apex event saw no turn, and the wheel flew on through
-    the line (1 fall, not 2; a campaign case, A3001-1875). The fast engine at rtol 1e-9 and the
-    reference at 1e-13 give the hop: its touch to 1e-10 s and its apex to 1e-6 (both from the
-    dense output of the step that holds them)."""
-    soil = Soil(name="random", n=0.4690848660672966, k_c=1000.0, k_phi=828111.2308603073,
-                cohesion=220.0, density=1775.1532888824643, diameter_exponent=0.39,
-                multipass_k1=0.1178, multipass_k2=0.1672, multipass_k3=0.0348,
-                wong_k0=4231180375.1900516, wong_kuA=5607697230.454206)
-    scenario = Scenario(
+#: Two campaign cases whose hop off a stiff Wong line lies inside one DOP853 step of the
+#: reference engine's ascent at rtol 1e-9: A3001-1875 (25 nm up and back in 0.30 ms; the step
+#: ends with the wheel past the line), B3002-40 (13 nm in 0.40 ms; the step ends with the wheel
+#: above the line and rising again, so its ends show nothing at all).
+HOPS_IN_ONE_STEP = {
+    "A3001-1875": Scenario(
         rover=Rover(5.007998807153369, 1.8630569530239036, 26014.044559803162,
                     558.5975441324988),
-        wheel=Wheel(0.07887858995771538, 0.5804477893729805), soil=soil,
+        wheel=Wheel(0.07887858995771538, 0.5804477893729805),
+        soil=Soil(name="random", n=0.4690848660672966, k_c=1000.0, k_phi=828111.2308603073,
+                  cohesion=220.0, density=1775.1532888824643, diameter_exponent=0.39,
+                  multipass_k1=0.1178, multipass_k2=0.1672, multipass_k3=0.0348,
+                  wong_k0=4231180375.1900516, wong_kuA=5607697230.454206),
         drop_height=1.605262699591985, gravity=1.62,
         options=Options(force_law="triangular-exact", memory="wong",
                         slip=0.023284092009836277),
-        run=Run(t_end=0.0469, max_falls=2, rtol=1e-9))
+        run=Run(t_end=0.0469, max_falls=2, rtol=1e-9)),
+    "B3002-40": Scenario(
+        rover=Rover(2.1622704591332154, 0.8510045320237262, 30126.593714246483,
+                    271.2751256379616),
+        wheel=Wheel(0.6245521046914401, 0.18295156184623118),
+        soil=Soil(name="random", n=1.5, k_c=-589109.9001993217, k_phi=27201531.466502976,
+                  cohesion=0.0, density=1520.6474297064656, diameter_exponent=0.0,
+                  multipass_k1=0.1178, multipass_k2=0.1672, multipass_k3=0.0348,
+                  wong_k0=7913904723.979474, wong_kuA=0.0, moduli="density-law"),
+        drop_height=0.04136305757213609, gravity=3.71,
+        options=Options(force_law="triangular", memory="wong", soil_change="reece",
+                        slip=0.681473320101063, wide_contact="error"),
+        run=Run(t_end=0.0447, max_falls=2, rtol=1e-9)),
+}
+
+
+@pytest.mark.parametrize("case", list(HOPS_IN_ONE_STEP))
+def test_the_reference_finds_a_hop_inside_one_step_of_its_ascent(case):
+    """A hop inside one step of the reference's ascent (:data:`HOPS_IN_ONE_STEP`): its apex
+    event saw no turn, and the wheel flew on through the line (1 fall, not 2). The reference
+    now cuts each flight piece at the first turn on its steps' dense output. The fast engine at
+    rtol 1e-9 and the reference at 1e-13 give the hop: its touch to 1e-10 s and its apex to
+    1e-6."""
+    scenario = HOPS_IN_ONE_STEP[case]
     tight = _quietly(replace(scenario, run=replace(scenario.run, rtol=1e-13)), "reference")
     assert len(tight.falls) == 2
     for engine in ("reference", "fast"):

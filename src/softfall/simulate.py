@@ -14,6 +14,7 @@ the position at first contact, velocities [m/s], and the work done on the soil a
 """
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pandas as pd
@@ -49,6 +50,11 @@ LOAD_TOLERANCE = 1e-9
 
 #: Steps are at most this fraction of the shortest natural period.
 STEP_FRACTION = 1.0 / 20.0
+
+#: 8 Chebyshev points on [-1, 1], and the matrix from a polynomial's values there to its
+#: Chebyshev coefficients up to degree 7 (a DOP853 step's dense output: _hidden_turn).
+CHEBYSHEV = np.cos(np.pi * (np.arange(8) + 0.5) / 8)
+TO_CHEBYSHEV = np.linalg.inv(np.polynomial.chebyshev.chebvander(CHEBYSHEV, 7))
 
 
 def _event(function, direction, terminal=True, start=None):
@@ -423,39 +429,29 @@ class _ReferenceRun:
     def flight(self, t, y, touch_depth):
         """Both masses fly (F = 0), in pieces between turns of the wheel, so that z_us is
         monotone in each: up to its highest point, then down to the touch or to a lowest point
-        above the soil, and so on. The touch event then starts strictly below zero, and a touch
-        passed and left inside one step is found at the turn that follows it; a hop whose apex
-        and touch fall inside one step of the ascent, at its touch (``back_down``)."""
+        above the soil, and so on. Each piece is cut at its first turn, also one inside a step
+        (:meth:`_hidden_turn`): the touch event then starts strictly below zero and can cross
+        only once, and a touch passed and left inside the step that ends a piece at its turn is
+        found there (:meth:`_crossed_before_turn`)."""
         free = self._rhs_free(lambda z: 0.0)
         fall, liftoff_depth = self.falls[-1], y[1]
-
-        def record_apex(t, depth):
-            if np.isnan(fall["flight_apex"]) or liftoff_depth - depth > fall["flight_apex"]:
-                fall.update(flight_apex=liftoff_depth - depth, flight_apex_time=t)
-
-        def back_down(t, y):
-            """The touch while still ascending: a hop shorter than a step has its apex and its
-            way back down inside one step, whose ends see the wheel's speed below zero. (A
-            zero, the start to rounding, is not past it.)"""
-            past = y[1] - max(touch_depth, liftoff_depth)
-            return past if past != 0.0 else -1e-300
         while True:
             ascent, fired = self._integrate(PULL_OUT, free, t, y,
-                                            [_event(lambda t, y: y[3], +1, start=t),
-                                             _event(back_down, +1, start=t)])
-            t, y = ascent.t[-1], ascent.y[:, -1].copy()
-            if fired is None:
+                                            [_event(lambda t, y: y[3], +1, start=t)])
+            hidden = self._hidden_turn(ascent)
+            if hidden is None and fired is None:
                 return None
-            if fired == 1:
-                apex = brentq(lambda s, dense=ascent.sol: dense(s)[3], ascent.t[-2], t, xtol=1e-15,
-                              rtol=4 * np.finfo(float).eps)
-                record_apex(apex, ascent.sol(apex)[1])
-                return self.touch, t, y
-            record_apex(t, y[1])
+            ascent = hidden or ascent
+            t, y = ascent.t[-1], ascent.y[:, -1].copy()
+            if np.isnan(fall["flight_apex"]) or liftoff_depth - y[1] > fall["flight_apex"]:
+                fall.update(flight_apex=liftoff_depth - y[1], flight_apex_time=t)
             descent, fired = self._integrate(
                 PULL_OUT, free, t, y,
                 [_event(lambda t, y: y[1] - touch_depth, +1, start=t),
                  _event(lambda t, y: y[3], -1, start=t)])
+            hidden = self._hidden_turn(descent)
+            if hidden is not None:
+                descent, fired = hidden, 1
             t, y = descent.t[-1], descent.y[:, -1].copy()
             if fired is None:
                 return None
@@ -465,6 +461,37 @@ class _ReferenceRun:
                     continue
                 t, y = crossing
             return self.touch, t, y
+
+    def _hidden_turn(self, piece):
+        """The first turn of the wheel (a zero its speed crosses) inside a step of the flight
+        `piece` and before its end: the piece cut there (as its t, y and dense output ``sol``;
+        the recorded segment cut too), or None. Events see only a step's ends, so a turn and
+        its way back inside one step (a hop of nanometres off a stiff Wong line) shows them one
+        sign. In each step the dense output of DOP853 is a polynomial of degree 7, which its
+        values at 8 Chebyshev points give exactly, as Chebyshev coefficients c_k. Where
+        ``|c_0| > sum |c_k|`` (k >= 1) it has no root in the step (``|T_k| <= 1``); else its
+        real roots are the candidates, each kept where the speed changes sign across it (a
+        turn at the piece's start or end, which brackets of 1e-7 of the step about it do not
+        fit inside the step, is none)."""
+        for i, step in enumerate(piece.sol.interpolants):
+            a, b = piece.t[i], piece.t[i + 1]
+            coefficients = TO_CHEBYSHEV @ step(0.5 * (a + b) + 0.5 * (b - a) * CHEBYSHEV)[3]
+            if abs(coefficients[0]) > np.abs(coefficients[1:]).sum():
+                continue
+            roots = np.polynomial.chebyshev.chebroots(coefficients)
+            for x in np.sort(roots[np.abs(roots.imag) < 1e-6].real):
+                low, high = (a + 0.5 * (b - a) * (x + 1.0 + side) for side in (-2e-7, 2e-7))
+                if not (a < low and high < b and step(low)[3] * step(high)[3] < 0):
+                    continue
+                t_turn = brentq(lambda s, step=step: step(s)[3], low, high, xtol=1e-15,
+                                rtol=4 * np.finfo(float).eps)
+                cut = SimpleNamespace(t=np.append(piece.t[:i + 1], t_turn),
+                                      y=np.column_stack([piece.y[:, :i + 1], step(t_turn)]),
+                                      sol=piece.sol)
+                stage, _, _, *rest = self.segments[-1]
+                self.segments[-1] = (stage, cut.t, cut.y, *rest)
+                return cut
+        return None
 
     def touch(self, t, y):
         """The wheel touches the soil: a new fall starts."""
