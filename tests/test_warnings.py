@@ -95,7 +95,7 @@ def test_raised_unloading_line_worded_alike(paper):
 
 
 def test_a_run_cut_short_while_sinking_is_worded_alike(paper, tmp_path):
-    """Fall 1 of the paper case sinks for 58 ms: a run to 10 ms ends with the wheel still
+    """Fall 1 of the paper case first stops at 21 ms: a run to 10 ms ends with the wheel still
     sinking. Both engines say so alike, and `run` as one line."""
     from click.testing import CliRunner
 
