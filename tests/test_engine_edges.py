@@ -474,3 +474,28 @@ def test_a_run_cut_short_while_sinking_reports_the_depth_it_reached(paper, engin
         else:
             force, slope = on_line(expected), line[2]
         assert last["force_max [N]"] == pytest.approx(force, abs=slope * 1e-8 * expected)
+
+
+@pytest.mark.parametrize("rtol", [1e-9, 1e-10])
+def test_a_wheel_held_where_its_force_is_its_weight_comes_to_rest_in_both_engines(rtol):
+    """An overdamped rover whose wheel, in fall 2, creeps to where its virgin force equals the
+    rover's weight W: F_max - W is rounding (-1.8e-10 to 7.3e-11 N of 627 N). The dwell's rest
+    test asked the load's bound to stay below F_max itself, so only a positive rounding let it
+    rest: the fast engine at rtol 1e-9 ended at rest, the reference and the fast engine at
+    1e-11 at t_end, with the same falls (a campaign case, A5001-1586). Rest now asks for the
+    dwell's own band (sinking again above F_max + 1e-9 W, the event's level), and both engines
+    end at rest at every rtol."""
+    soil = Soil(name="random", n=0.10490478865378637, k_c=1000.0, k_phi=3054469.78227506,
+                cohesion=0.0, density=1956.4987158779331, wong_k0=1e6, wong_kuA=0.0)
+    scenario = Scenario(
+        rover=Rover(80.82639670831759, 88.26418259248044, 783910.1065549557,
+                    21183.769058076352),
+        wheel=Wheel(0.4844226681231154, 0.3704436227879551), soil=soil,
+        drop_height=1.4330250235074016, gravity=3.71,
+        options=Options(force_law="triangular-exact", reece_gravity_scaling=True),
+        run=Run(t_end=1.2129477903908743, max_falls=2, rtol=rtol))
+    weight = (80.82639670831759 + 88.26418259248044) * 3.71
+    for engine in ("fast", "reference"):
+        result = _quietly(scenario, engine)
+        assert result.termination == "rest" and len(result.falls) == 2, engine
+        assert result.falls["force_max [N]"].iloc[1] == pytest.approx(weight, rel=1e-9), engine

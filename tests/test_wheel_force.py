@@ -12,6 +12,7 @@ from softfall.wheel_force import (
     FORCE_LAW_SLOPES,
     bekker_arc_small_angle_factor,
     contact_from_bekker,
+    contact_half_angle,
     geometry_factor,
     normal_force_bekker_arc,
     normal_force_triangular,
@@ -94,6 +95,17 @@ def test_each_laws_slope_integrates_to_its_rise(law, name, depth):
                 epsabs=0, epsrel=1e-13, limit=200)[0]
     force = law(depth, contact)
     assert rise == pytest.approx(force - law(depth / 2, contact), abs=1e-12 * force)
+
+
+def test_the_half_angle_is_eq_18s_and_zero_without_contact():
+    """theta_1 = arccos(1 - s/r), computed as 2 arcsin(sqrt(s/2r)): to 1e-12 where the arccos
+    keeps its digits (s/r >= 1e-3), and 0, quietly, at s = 0 and at the -3.2e-22 m a Wong
+    fall's rounding once gave (the arcsin's sqrt of it had warned and given NaN)."""
+    r = 0.2
+    depths = r * np.array([1e-3, 0.01, 0.1, 0.5, 1.0])
+    expected = [math.acos(1 - s / r) for s in depths]
+    assert contact_half_angle(depths, r) == pytest.approx(expected, rel=1e-12)
+    assert np.all(contact_half_angle(np.array([-3.2e-22, 0.0]), r) == 0.0)
 
 
 def test_bekker_arc_small_sinkage_closed_form():

@@ -134,8 +134,9 @@ def fall_soil(fall, changing, density_law, gravity_scaling, slip, k_1, k_2, k_3,
 def contact_half_angle(sinkage, radius):
     r"""Contact half-angle :math:`\theta_1 = \arccos(1 - s/r)` [rad] (Eq. 18's geometry), as
     :math:`2 \arcsin\sqrt{s/(2r)}` (:math:`1 - \cos\theta_1 = 2 \sin^2(\theta_1/2)`): the
-    arccos of a number near 1 keeps only ~1e-16 r/s of theta_1, the arcsin all of it."""
-    return 2.0 * np.arcsin(np.sqrt(0.5 * sinkage / radius))
+    arccos of a number near 1 keeps only ~1e-16 r/s of theta_1, the arcsin all of it. 0 at
+    s <= 0 (no contact; a sinkage of -1e-22 m is a zero's rounding)."""
+    return 2.0 * np.arcsin(np.sqrt(np.maximum(0.5 * sinkage / radius, 0.0)))
 
 
 def triangular_force(sinkage, k_z, n):

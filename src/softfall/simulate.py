@@ -170,14 +170,18 @@ class _ReferenceRun:
     def _dwell_rest_margin(self, force_max):
         """Positive once the sprung mass's oscillation about equilibrium can neither pull the
         wheel out nor push it deeper: ``|L - W| <= sqrt(2 E (k_s + c_s^2/m_s))`` by
-        Cauchy-Schwarz, and the oscillation energy ``E`` only decays in dwell."""
+        Cauchy-Schwarz, and the oscillation energy ``E`` only decays in dwell, inside the
+        dwell's band (pull-out below ``-tolerance``, sinking again above ``F_max +
+        tolerance``: a wheel held where F_max is W to rounding is at rest or not alike)."""
         x_eq = self.m_s * self.g / self.k_s
         bound_factor = self.k_s + self.c_s**2 / self.m_s
+        tolerance = self.load_tolerance
 
         def margin(t, y):
             energy = 0.5 * self.m_s * y[2] ** 2 + 0.5 * self.k_s * (y[0] - y[1] - x_eq) ** 2
             bound = math.sqrt(2.0 * energy * bound_factor)
-            return min(self.weight - bound, force_max - self.weight - bound)
+            return min(self.weight + tolerance - bound,
+                       force_max + tolerance - self.weight - bound)
 
         return margin
 

@@ -14,7 +14,7 @@ from .closed_forms import (
     load,
 )
 from .dop853 import dense, dense_slope
-from .layout import CALLED, INLINED, TABLE, VECTOR
+from .layout import CALLED, INLINED, LOAD_TOLERANCE, TABLE, VECTOR
 
 #: Event kinds: the wheel's velocity (deepest point, apex), its depth relative to a level, the
 #: load on the soil relative to a level (pull-out; sinking again), the rest margins of dwell
@@ -40,11 +40,12 @@ def event_value(kind, y, p, level, x_eq, rest):
         return load(y, p) - level
     if kind == WHEEL_ACCELERATION:
         return flight_acceleration(y, p)
-    if kind == DWELL_REST:  # Cauchy-Schwarz bound on the sprung mass's oscillation
+    if kind == DWELL_REST:  # Cauchy-Schwarz bound on the sprung mass's oscillation, inside
+        # the dwell's band: pull-out below -LOAD_TOLERANCE W, sinking again above `level`
         energy = 0.5 * p[0] * y[2] ** 2 + 0.5 * p[2] * (y[0] - y[1] - x_eq) ** 2
         bound = math.sqrt(2.0 * energy * (p[2] + p[3] ** 2 / p[0]))
         weight = (p[0] + p[1]) * p[4]
-        return min(weight - bound, level - weight - bound)
+        return min(weight + LOAD_TOLERANCE * weight - bound, level - weight - bound)
     # LINE_REST: rest margin on Wong's elastic line; rest = (slope, z_eq, threshold)
     energy = (0.5 * p[0] * y[2] ** 2 + 0.5 * p[1] * y[3] ** 2
               + 0.5 * p[2] * (y[0] - y[1] - x_eq) ** 2 + 0.5 * rest[0] * (y[1] - rest[1]) ** 2)

@@ -411,7 +411,7 @@ def dwell_stage(p, nodes, weights, falls, samples, state, y, work):
     # level with F_max, rounding could start the sinkage decelerating, end it where it began
     # and leave the wheel held under a load above F_max
     sinks = force_max - pull
-    if event_value(DWELL_REST, y, p, force_max, x_eq, rest) > 0:
+    if event_value(DWELL_REST, y, p, sinks, x_eq, rest) > 0:
         record[F_DWELL_END] = t
         finish(state, REST)
         return
@@ -424,7 +424,7 @@ def dwell_stage(p, nodes, weights, falls, samples, state, y, work):
         y_start[i] = y[i]
     ga[0] = event_value(LOAD, y, p, pull, x_eq, rest)
     ga[1] = event_value(LOAD, y, p, sinks, x_eq, rest)
-    ga[2] = event_value(DWELL_REST, y, p, force_max, x_eq, rest)
+    ga[2] = event_value(DWELL_REST, y, p, sinks, x_eq, rest)
     turn, turn_spacing = load_turns(y, p)
     # (ta against t_end - t0, as the pieces end there: t0 + (t_end - t0) may be below t_end)
     while fired < 0 and ta < t_end - t0:
@@ -438,7 +438,7 @@ def dwell_stage(p, nodes, weights, falls, samples, state, y, work):
         dwell_state(tb, y_start, p, probe)
         gb[0] = event_value(LOAD, probe, p, pull, x_eq, rest)
         gb[1] = event_value(LOAD, probe, p, sinks, x_eq, rest)
-        gb[2] = event_value(DWELL_REST, probe, p, force_max, x_eq, rest)
+        gb[2] = event_value(DWELL_REST, probe, p, sinks, x_eq, rest)
         best = 1e300
         for candidate in range(3):  # pull-out, sinking again, rest
             if not crossed(ga[candidate], gb[candidate], -1 if candidate == 0 else 1):
