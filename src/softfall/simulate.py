@@ -172,7 +172,8 @@ class _ReferenceRun:
         wheel out nor push it deeper: ``|L - W| <= sqrt(2 E (k_s + c_s^2/m_s))`` by
         Cauchy-Schwarz, and the oscillation energy ``E`` only decays in dwell, inside the
         dwell's band (pull-out below ``-tolerance``, sinking again above ``F_max +
-        tolerance``: a wheel held where F_max is W to rounding is at rest or not alike)."""
+        tolerance``), so that a wheel held where F_max is W to rounding comes to rest whatever
+        that rounding's sign."""
         x_eq = self.m_s * self.g / self.k_s
         bound_factor = self.k_s + self.c_s**2 / self.m_s
         tolerance = self.load_tolerance
