@@ -65,6 +65,18 @@ def test_ishigami_indices_through_the_study_match_the_closed_form(tmp_path):
     assert convergence["value_half"].notna().all()
 
 
+@pytest.mark.parametrize("method", ["sobol", "morris"])
+def test_a_study_with_seed_0_gives_the_same_intervals_every_run(method):
+    """A study's seed fixes its bootstrap intervals too, the default seed 0 included: SALib's
+    Sobol' analysis takes 0 for no seed, and the paper report's intervals differed between two
+    runs of the same code (by up to 0.02 on a half-width of 0.15)."""
+    marginals = [Marginal.uniform(name, -math.pi, math.pi) for name in ("x1", "x2", "x3")]
+    study = Study(None, marginals, method, 64, 0, options={**OPTIONS, "levels": 4})
+    first, second = (run_sensitivity(study, ishigami).indices for _ in range(2))
+    assert first["confidence"].notna().any()
+    pd.testing.assert_frame_equal(first, second)
+
+
 def test_morris_effects_of_a_linear_function_are_its_slopes_times_the_step():
     # Y = 2 x1 + x2 - 0.5 x3 on U(0, 1): moving an input by the Morris step, half of its
     # probability range (= half its range, for a uniform), changes Y by half its slope, exactly,

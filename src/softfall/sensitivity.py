@@ -75,9 +75,11 @@ def _indices(study: Study, unit: np.ndarray, values: np.ndarray) -> list[dict]:
         warnings.simplefilter("ignore", RuntimeWarning)
         if study.method == "sobol":
             second = study.options["second_order"]
+            # (seed + 1: SALib's Sobol' analysis takes a seed of 0 for none, and its bootstrap
+            # intervals would then differ from run to run)
             found = sobol.analyze(problem(study), values, calc_second_order=second,
                                   num_resamples=study.options["resamples"],
-                                  conf_level=CONFIDENCE, seed=study.seed)
+                                  conf_level=CONFIDENCE, seed=study.seed + 1)
             for index in ("S1", "ST"):
                 rows += [{"index": index, "input": name, "other": "", "value": found[index][i],
                           "confidence": found[f"{index}_conf"][i]}
