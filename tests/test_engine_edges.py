@@ -499,3 +499,105 @@ def test_a_wheel_held_where_its_force_is_its_weight_comes_to_rest_in_both_engine
         result = _quietly(scenario, engine)
         assert result.termination == "rest" and len(result.falls) == 2, engine
         assert result.falls["force_max [N]"].iloc[1] == pytest.approx(weight, rel=1e-9), engine
+
+
+#: A wheel on a Wong line (z_A 0.03 m, k_0 1e7), going down 65 nm above z_A, whose speed dips
+#: through zero and back within the line's step bound (a twentieth of its period, 0.53 ms):
+#: it passes z_A 30 us in, turns 60 nm deeper, comes back above z_A and turns again, so that a
+#: step's ends show it above z_A and sinking, no turn and no crossing. (Made of the line's
+#: two modes, the fast one's speed cancelling the slow one's to 0.7 %.)
+GRAZE = Scenario(
+    rover=Rover(100.0, 1.0, 1e5, 0.0), wheel=Wheel(0.25, 0.20),
+    soil=replace(get_soil("dry-sand"), wong_k0=1e7, wong_kuA=0.0), drop_height=0.1,
+    gravity=9.81, options=Options(force_law="triangular", memory="wong"),
+    run=Run(t_end=1.0, max_falls=5, rtol=1e-8))
+GRAZE_Z_A = 0.03
+GRAZE_STATE = (0.03760067521971059, 0.029999935069757084, 1.0404260705437336,
+               0.002650977300555135)
+
+
+def _line_in_closed_form(line, state, times):
+    """The state at `times` of the two masses on Wong's line, a linear spring: expm of the
+    linear system (Eqs. 25-27 with F = F_A - S (z_A - z_us)), from `state` at 0."""
+    from scipy.linalg import expm
+
+    rover, g = GRAZE.rover, GRAZE.gravity
+    m_s, m_us, k_s = rover.sprung_mass, rover.unsprung_mass, rover.suspension_stiffness
+    system = np.zeros((5, 5))
+    system[0, 2] = system[1, 3] = 1.0
+    system[2, :2] = -k_s / m_s, k_s / m_s
+    system[3, :2] = k_s / m_us, -(k_s + line.slope) / m_us
+    system[2, 4] = g
+    system[3, 4] = g - (float(line(line.depth)) - line.slope * line.depth) / m_us
+    return np.array([(expm(system * t) @ np.append(state, 1.0))[:4] for t in times])
+
+
+def test_a_turn_and_back_inside_one_step_on_wongs_line_does_not_hide_z_a():
+    # Both engines' stage on the line, from the state above, must end where the closed form
+    # first crosses z_A (back onto the virgin curve), not at its next crossing 0.67 ms later,
+    # where both ended before the line's steps were looked into. Tolerance 1e-9 s (measured:
+    # 1e-15 s; the integration at rtol 1e-8 moves the crossing by far less).
+    from scipy.optimize import brentq
+
+    from softfall.engine import driver, layout
+    from softfall.engine.contact import unloading_line
+    from softfall.simulate import _ReferenceRun
+
+    reference = _ReferenceRun(GRAZE)
+    reference.surface, reference.falls = 0.0, [dict(fall=1, sinkage_max=0.0)]
+    reference._set_elastic_line(GRAZE_Z_A)
+    line = reference.elastic_line
+    step_bound = 0.05 * 2 * np.pi / np.sqrt((line.slope + GRAZE.rover.suspension_stiffness)
+                                            / GRAZE.rover.unsprung_mass)
+    times = np.linspace(0.0, step_bound, 2001)
+    path = _line_in_closed_form(line, GRAZE_STATE, times)
+    depth, speed = path[:, 1] - GRAZE_Z_A, path[:, 3]
+    assert depth[0] < 0 < depth.max() and depth[-1] < 0 and speed[-1] > 0  # hidden by the ends
+    assert np.count_nonzero(np.diff(np.sign(speed))) == 2
+    first = np.flatnonzero(depth > 0)[0]
+    crossing = brentq(lambda t: _line_in_closed_form(line, GRAZE_STATE, [t])[0, 1] - GRAZE_Z_A,
+                      times[first - 1], times[first], xtol=1e-17)
+
+    follows, t, _ = reference._elastic(0.0, np.array([*GRAZE_STATE, 0.0, 0.0]),
+                                       ascending=False)
+    assert follows == reference.sinkage and t == pytest.approx(crossing, abs=1e-9)
+
+    row = fast_engine.parameters_of(GRAZE)
+    nodes, weights = fast_engine.quadrature(GRAZE.soil.n, GRAZE.options.force_law)
+    falls = np.full((5, len(fast_engine.FALL_FIELDS)), np.nan)
+    state, y, work = np.zeros(layout.STATE_SIZE), np.zeros(6), np.zeros((layout.WORK_ROWS, 6))
+    driver.start_case(row, falls, state, y, work)
+    state[layout.S_LINE_DEPTH:layout.S_LINE_DEPTH + 3] = (
+        GRAZE_Z_A, *unloading_line(row, GRAZE_Z_A, state[layout.S_PRESSURE_COEFFICIENT],
+                                   state[layout.S_K_Z], nodes, weights)[:2])
+    state[layout.S_STAGE], state[layout.S_ASCENDING] = layout.ELASTIC, 0.0
+    state[layout.S_H_LAST] = step_bound  # a first step as long as the line's bound
+    y[:4], falls[0, layout.F_SINKAGE_MAX] = GRAZE_STATE, 0.0
+    driver.advance(row, nodes, weights, falls, np.empty((0, len(fast_engine.SAMPLE_FIELDS))),
+                   state, y, work)
+    assert state[layout.S_STAGE] == layout.SINKAGE
+    assert state[layout.S_TIME] == pytest.approx(crossing, abs=1e-9)
+
+
+def test_a_wheel_at_rest_on_wongs_line_to_rounding_runs_on_in_both_engines():
+    # Under a damper of 141 kN s/m the wheel's swing on the line dies out to a speed of 1e-24
+    # m/s while the sprung mass still creeps, so that the run goes on (a stiff-Wong campaign
+    # case). Its speed's polynomial in a step is then rounding, with zeros everywhere: these
+    # are no turns of the wheel. Looked for as turns, the fast engine took 2e7 steps before
+    # 0.9 s. Both engines must carry it to t_end alike (same falls, to 1e-9).
+    soil = Soil(name="random", n=1.4999999981477063, k_c=-879356.2815005,
+                k_phi=25087827.665745478, cohesion=220.0, density=1468.5862575090146,
+                multipass_k1=0.1178, multipass_k2=0.1672, multipass_k3=0.0348,
+                wong_k0=255188494.7826148, wong_kuA=0.0, moduli="density-law")
+    scenario = Scenario(
+        rover=Rover(738.992905836105, 3.404747063578791, 4649.591537455393, 141085.5976662823),
+        wheel=Wheel(0.6440034130328975, 0.06779529315226254), soil=soil,
+        drop_height=0.08876787161370858, gravity=3.71,
+        options=Options(force_law="triangular", memory="wong", soil_change="density-law",
+                        slip=1.0),
+        run=Run(t_end=1.0, max_falls=8, rtol=1e-9))
+    fast, reference = (_quietly(scenario, engine) for engine in ("fast", "reference"))
+    assert fast.termination == reference.termination == "t_end"
+    assert len(fast.falls) == len(reference.falls) == 2
+    columns = ["sinkage_max [m]", "force_max [N]", "touch_time [s]"]
+    np.testing.assert_allclose(fast.falls[columns], reference.falls[columns], rtol=1e-9)

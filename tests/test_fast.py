@@ -342,6 +342,87 @@ def test_slope_of_the_dense_output():
             assert dense_slope(theta, rcont, i) == pytest.approx(difference, rel=1e-8, abs=1e-8)
 
 
+
+def _dense_rows_of(speed):
+    """A step's dense output rows (y0, rcont) whose component 3 is the polynomial `speed`
+    (numpy's, in theta, degree <= 7): the nested form of scipy's DOP853 output,
+    ``y0 + theta (r0 + (1 - theta) (r1 + theta (r2 + ...))))``, solved for at 8 points."""
+    theta = np.linspace(0.0, 1.0, 8)
+    basis = np.column_stack([theta ** ((k + 2) // 2) * (1.0 - theta) ** ((k + 1) // 2)
+                             for k in range(7)])
+    y0, rcont = np.zeros(6), np.zeros((7, 6))
+    y0[3] = np.polyval(speed, 0.0)
+    rcont[:, 3] = np.linalg.solve(basis[1:], np.polyval(speed, theta[1:]) - y0[3])
+    return y0, rcont
+
+
+def test_bernstein_coefficients_of_the_dense_output():
+    # dense_bernstein forms the Bernstein coefficients of the dense output on [x, x + w] from
+    # its nested product; second method: the output sampled at 8 points of the part, its
+    # power-basis coefficients there by numpy (polyfit, exact for degree 7 up to rounding) and
+    # the textbook conversion b_j = sum_i C(j, i) / C(7, i) a_i. Tolerance 1e-9 of the largest
+    # coefficient, for the fit's conditioning on 8 points (measured: 2.0e-14).
+    from math import comb
+
+    from softfall.engine.dop853 import dense
+    from softfall.engine.events import dense_bernstein
+
+    rng = np.random.default_rng(5)
+    for x, w in ((0.0, 1.0), (0.25, 0.25), (0.5, 0.125), (0.875, 0.125)):
+        y0, rcont = rng.normal(size=6), rng.normal(size=(7, 6))
+        u = np.linspace(0.0, 1.0, 8)
+        values = []
+        for point in x + w * u:
+            out = np.empty(6)
+            dense(point, y0, rcont, out)
+            values.append(out[3])
+        power = np.polyfit(u, values, 7)[::-1]  # a_0 .. a_7
+        expected = [sum(comb(j, i) / comb(7, i) * power[i] for i in range(j + 1))
+                    for j in range(8)]
+        scan = np.zeros((8, 6))
+        dense_bernstein(x, w, y0, rcont, 3, scan)
+        np.testing.assert_allclose(scan[:, 0], expected, rtol=0,
+                                   atol=1e-9 * np.max(np.abs(expected)))
+
+
+@pytest.mark.parametrize("first, second", [(0.4, 0.41), (0.05, 0.0500001), (0.6, 0.99)])
+def test_first_turn_finds_the_first_of_two_turns_inside_one_step(first, second):
+    # A speed that turns twice inside a step has one sign at both its ends, so the ends alone
+    # see no turn. first_turn must bracket the first zero (numpy's roots of the polynomial it
+    # was made from are the check), with the other zero outside the bracket. The other roots
+    # of the degree-7 polynomial lie outside [0, 1].
+    from softfall.engine.events import first_turn
+
+    speed = np.poly([first, second, -0.5, 1.7, 2.5, -3.0, 4.0])
+    speed *= np.sign(np.polyval(speed, 0.0))  # (+ at 0, and so at 1)
+    y0, rcont = _dense_rows_of(speed)
+    end = np.polyval(speed, 1.0)
+    assert np.polyval(speed, 0.0) > 0 and end > 0
+    lo, hi, g_lo, g_hi = first_turn(y0[3], y0, np.array([0, 0, 0, end, 0, 0.0]), rcont,
+                                    np.zeros((8, 6)), 1e-300)
+    assert lo < first <= hi <= second
+    assert g_lo > 0.0 >= g_hi
+
+
+def test_first_turn_is_the_steps_ends_where_it_turns_once_and_none_where_it_never_does():
+    from softfall.engine.events import first_turn
+
+    once = np.poly([0.3, -0.5, 1.7, 2.5, -3.0, 4.0, 5.0])  # one zero in [0, 1]
+    never = np.poly([-0.3, -0.5, 1.7, 2.5, -3.0, 4.0, 5.0])  # none
+    for speed, expected in ((once, 1.0), (never, 2.0)):
+        speed = speed * np.sign(np.polyval(speed, 0.0))
+        y0, rcont = _dense_rows_of(speed)
+        y_new = np.array([0, 0, 0, np.polyval(speed, 1.0), 0, 0.0])
+        lo, hi, *_ = first_turn(y0[3], y0, y_new, rcont, np.zeros((8, 6)), 1e-300)
+        assert hi == expected and lo == (0.0 if expected == 1.0 else 2.0)
+    # a pair of turns by less than the speed's tolerance (a wheel at rest to rounding) is
+    # not looked for: only the step's ends are
+    pair = -1e-13 * np.poly([0.4, 0.41, -0.5, 1.7, 2.5, -3.0, 4.0])
+    y0, rcont = _dense_rows_of(pair)
+    y_new = np.array([0, 0, 0, np.polyval(pair, 1.0), 0, 0.0])
+    assert first_turn(y0[3], y0, y_new, rcont, np.zeros((8, 6)), 1e-11)[1] == 2.0
+    assert first_turn(y0[3], y0, y_new, rcont, np.zeros((8, 6)), 1e-20)[1] < 1.0
+
 def test_fast_engine_returns_the_same_result_object(paper):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -475,3 +556,49 @@ def test_importing_the_engine_compiles_and_loads_nothing():
     output = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                             check=True).stdout.split()
     assert int(output[0]) > 40 and output[1] == "0"
+
+
+def test_the_line_speed_bound_never_clears_a_step_in_which_the_speed_turns():
+    # line_speed_keeps_sign lets a step on Wong's line skip the search for a turn. Second
+    # method: the line's closed form (the two masses on it are a linear system: its modes), from
+    # 4,000 random states of random rovers and lines, over steps of up to a tenth of the line's
+    # period, sampled at 401 points. Wherever the bound clears a step, its speed keeps its sign
+    # throughout; and it clears most steps (it is not vacuous).
+    from softfall.engine.events import line_forms, line_speed_keeps_sign
+    from softfall.fast import PARAMETERS
+
+    rng = np.random.default_rng(17)
+    cleared = turned = 0
+    for _ in range(4_000):
+        m_s, m_us = 10 ** rng.uniform(1, 3), 10 ** rng.uniform(0, 1.5)
+        k_s, slope = 10 ** rng.uniform(3, 5), 10 ** rng.uniform(5, 8)
+        c = rng.choice([0.0, 10 ** rng.uniform(1, 4)])
+        g, z_eq = 9.81, 0.05
+        p = np.zeros(len(PARAMETERS))
+        p[:5] = m_s, m_us, k_s, c, g
+        x_eq = m_s * g / k_s
+        system = np.array([[0, 0, 1, 0], [0, 0, 0, 1],
+                           [-k_s / m_s, k_s / m_s, -c / m_s, c / m_s],
+                           [k_s / m_us, -(k_s + slope) / m_us, c / m_us, -c / m_us]])
+        # deviations of (z_s - x_eq, z_us - z_eq, v_s, v_us) from equilibrium: the wheel's
+        # swing small or large beside the sprung mass's
+        deviation = rng.normal(size=4) * [1e-2, 10 ** rng.uniform(-6, -2), 0.5,
+                                          10 ** rng.uniform(-3, 0)]
+        h = rng.uniform(0.01, 0.1) * 2 * np.pi / np.sqrt((slope + k_s) / m_us)
+        modes, shapes = np.linalg.eig(system)  # (x(t) = shapes e^(modes t) shapes^-1 x(0))
+        weights = np.linalg.solve(shapes, deviation)
+        times = np.linspace(0.0, h, 401)
+        path = (shapes @ (weights[:, None] * np.exp(modes[:, None] * times))).real.T
+        y = np.array([path[0, 0] + x_eq + z_eq, path[0, 1] + z_eq, path[0, 2], path[0, 3]])
+        y_new = np.array([path[-1, 0] + x_eq + z_eq, path[-1, 1] + z_eq, path[-1, 2],
+                          path[-1, 3], 0.0, 0.0])
+        accelerations = system[3] @ path[0], system[3] @ path[-1]
+        forms = np.zeros((3, 6))
+        line_forms(p, slope, forms)
+        keeps = line_speed_keeps_sign(y[3], np.append(y, [0.0, 0.0]), y_new, *accelerations,
+                                      h, p, np.array([slope, z_eq, 0.0]), forms)
+        changes = np.count_nonzero(np.diff(np.sign(path[:, 3])))
+        cleared += keeps
+        turned += changes > 0
+        assert not (keeps and changes > 0)
+    assert cleared > 0.8 * (4_000 - turned) and turned > 400  # (measured: 90 %, 1,222)

@@ -371,8 +371,9 @@ class _ReferenceRun:
         return self._elastic(t, y, ascending=False)
 
     def _elastic(self, t, y, ascending):
-        """The line is split at every turn of the wheel, so z_us is monotone in each piece and
-        each boundary event starts strictly on one side of zero and can cross only once."""
+        """The line is split at every turn of the wheel, also one inside a step
+        (:meth:`_hidden_turn`), so z_us is monotone in each piece and each boundary event
+        starts strictly on one side of zero and can cross only once."""
         rest = self._elastic_rest_margin()
         if rest(t, y) > 0:
             return self.finish("rest", t)
@@ -388,6 +389,9 @@ class _ReferenceRun:
         solution, fired = self._integrate(ELASTIC, self._rhs_free(line.extended), t, y,
                                           [*events, _event(rest, +1)],
                                           min(self.max_step, STEP_FRACTION * line_period))
+        hidden = self._hidden_turn(solution)
+        if hidden is not None:
+            solution, fired = hidden, 1
         t, y = solution.t[-1], solution.y[:, -1].copy()
         if fired is None:
             if not ascending:  # t_end with the wheel still going down the line
@@ -469,15 +473,15 @@ class _ReferenceRun:
 
     def _hidden_turn(self, piece):
         """The first turn of the wheel (a zero its speed crosses) inside a step of the flight
-        `piece` and before its end: the piece cut there (as its t, y and dense output ``sol``;
-        the recorded segment cut too), or None. Events see only a step's ends, so a turn and
-        its way back inside one step (a hop of nanometres off a stiff Wong line) shows them one
-        sign. In each step the dense output of DOP853 is a polynomial of degree 7, which its
-        values at 8 Chebyshev points give exactly, as Chebyshev coefficients c_k. Where
-        ``|c_0| > sum |c_k|`` (k >= 1) it has no root in the step (``|T_k| <= 1``); else its
-        real roots are the candidates, each kept where the speed changes sign across it (a
-        turn at the piece's start or end, which brackets of 1e-7 of the step about it do not
-        fit inside the step, is none)."""
+        or line `piece` and before its end: the piece cut there (as its t, y and dense output
+        ``sol``; the recorded segment cut too), or None. Events see only a step's ends, so a
+        turn and its way back inside one step (a hop of nanometres off a stiff Wong line, a
+        graze of the speed on zero on the line) shows them one sign. In each step the dense
+        output of DOP853 is a polynomial of degree 7, which its values at 8 Chebyshev points
+        give exactly, as Chebyshev coefficients c_k. Where ``|c_0| > sum |c_k|`` (k >= 1) it
+        has no root in the step (``|T_k| <= 1``); else its real roots are the candidates, each
+        kept where the speed changes sign across it (a turn at the piece's start or end, which
+        brackets of 1e-7 of the step about it do not fit inside the step, is none)."""
         for i, step in enumerate(piece.sol.interpolants):
             a, b = piece.t[i], piece.t[i + 1]
             coefficients = TO_CHEBYSHEV @ step(0.5 * (a + b) + 0.5 * (b - a) * CHEBYSHEV)[3]

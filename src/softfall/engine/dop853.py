@@ -116,8 +116,10 @@ def next_step(h, err, rejected, bound):
 
 @njit(**CALLED)
 def dense_rows(y, y_new, h, stages, p, mode, surface, pressure_coefficient, k_z, line, nodes,
-               weights, trial, rcont):
-    """The three extra stages of DOP853 and its 7 interpolation rows, for the step y -> y_new."""
+               weights, trial, rcont, first, last):
+    """The three extra stages of DOP853 and its 7 interpolation rows, for the step y -> y_new,
+    of the state's components `first` to `last` - 1 (the rows of one are the same whatever
+    the others)."""
     for s in range(STAGES + 1, EXTENDED):
         for i in range(DYNAMIC):
             acc = 0.0
@@ -125,7 +127,7 @@ def dense_rows(y, y_new, h, stages, p, mode, surface, pressure_coefficient, k_z,
                 acc += A[s, j] * stages[j, i]
             trial[i] = y[i] + h * acc
         rhs(trial, p, mode, surface, pressure_coefficient, k_z, line, nodes, weights, stages, s)
-    for i in range(6):
+    for i in range(first, last):
         delta = y_new[i] - y[i]
         rcont[0, i] = delta
         rcont[1, i] = h * stages[0, i] - delta

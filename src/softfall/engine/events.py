@@ -86,6 +86,153 @@ def state_at(mode, x, y0, rcont, p, out):
         flight_state(x, y0, p, out)
 
 
+@njit(**INLINED)
+def dense_bernstein(x, w, y0, rcont, i, scan):
+    """The Bernstein coefficients of degree 7 of component i of a step's dense output
+    (:func:`softfall.engine.dop853.dense`) on theta in [x, x + w], into column 0 of the 8 rows
+    of `scan`: its nested product formed with theta and 1 - theta as the linear polynomials
+    they are there. The first and last are its values at x and x + w."""
+    degree = 0
+    scan[0, 0] = 0.0
+    for row in range(rcont.shape[0] - 1, -1, -1):
+        for j in range(degree + 1):
+            scan[j, 0] += rcont[row, i]
+        if (rcont.shape[0] - 1 - row) % 2 == 0:
+            start, end = x, x + w
+        else:
+            start, end = 1.0 - x, 1.0 - x - w
+        scan[degree + 1, 0] = 0.0  # times a linear factor, one degree up
+        share = 1.0 / (degree + 1)
+        for j in range(degree + 1, 0, -1):
+            scan[j, 0] = ((degree + 1 - j) * start * scan[j, 0]
+                          + j * end * scan[j - 1, 0]) * share
+        scan[0, 0] *= start
+        degree += 1
+    for j in range(degree + 1):
+        scan[j, 0] += y0[i]
+
+
+
+@njit(**INLINED)
+def line_rate(form, p, slope):
+    """The time derivative, on Wong's line, of a linear form of the state's deviations from
+    equilibrium (v_s, v_us, the suspension's, the line's): that form, as a 4-tuple. (On the line
+    a_s = (-k_s d_s - c (v_s - v_us)) / m_s, a_us = (k_s d_s + c (v_s - v_us) - S d_us) / m_us,
+    d_s' = v_s - v_us, d_us' = v_us.)"""
+    m_s, m_us, k_s, c = p[0], p[1], p[2], p[3]
+    f_s, f_us = form[0], form[1]
+    return ((c * (f_us / m_us - f_s / m_s) + form[2]),
+            (c * (f_s / m_s - f_us / m_us) - form[2] + form[3]),
+            (k_s * (f_us / m_us - f_s / m_s)),
+            (-slope * f_us / m_us))
+
+
+@njit(**CALLED)
+def line_forms(p, slope, forms):
+    """Into the rows of `forms`: the linear forms (:func:`line_rate`) of the second, third and
+    fourth time derivatives of the wheel's speed on a Wong line of `slope` S [N/m], and in
+    column 4 of the first row the fourth's sum l_i^2 / w_i over the energy's weights w (m_s,
+    m_us, k_s, S): what :func:`line_speed_keeps_sign` needs, once a stage."""
+    form = line_rate((0.0, 1.0, 0.0, 0.0), p, slope)
+    for row in range(3):
+        form = line_rate(form, p, slope)
+        for i in range(4):
+            forms[row, i] = form[i]
+    forms[0, 4] = (form[0] ** 2 / p[0] + form[1] ** 2 / p[1] + form[2] ** 2 / p[2]
+                   + form[3] ** 2 / slope)
+
+
+@njit(**CALLED)
+def line_speed_keeps_sign(start, y, y_new, a_start, a_end, h, p, rest, forms):
+    """Whether the wheel's speed surely keeps its sign through a step of h [s] on Wong's line
+    from y (speed `start`, acceleration `a_start`) to y_new (`a_end`), so that no turn need be
+    looked for inside it (:func:`first_turn`).
+
+    On the line the two masses are a linear damped oscillator about their equilibrium (the
+    suspension's x_eq, the line's z_eq = rest[1]; slope S = rest[0]), whose energy E about it,
+    kinetic and both springs', never grows. Each time derivative of the wheel's speed is a
+    linear form l of the state's deviations (:func:`line_forms`): the second and third are known
+    at the step's ends, and the fourth is at most sqrt(2 E sum l_i^2 / w_i) all through the step
+    (Cauchy and Schwarz in the energy's weights w: m_s, m_us, k_s, S). Taylor's bound from each
+    end over half the step then holds the speed (signed as the start's) above zero in each
+    half, or does not say. (A third-order bound said nothing in a fifth of the steps on the
+    line of random Wong cases, mostly where the sprung mass's energy dwarfs the wheel's swing;
+    this one in 6 %, next to its turns.)"""
+    slope, z_eq, x_eq = rest[0], rest[1], p[0] * p[4] / p[2]
+    side = 1.0 if start > 0.0 else -1.0
+    if not side * y_new[3] > 0.0:
+        return False
+    spring = y[0] - y[1] - x_eq
+    energy = 0.5 * (p[0] * y[2] ** 2 + p[1] * y[3] ** 2 + p[2] * spring ** 2
+                    + slope * (y[1] - z_eq) ** 2)
+    half = 0.5 * h
+    remainder = math.sqrt(2.0 * energy * forms[0, 4]) * half ** 4 / 24.0
+    for end in range(2):  # (from the end, back in time: odd derivatives change sign)
+        state, speed, rate, back = (y, start, a_start, 1.0) if end == 0 else \
+            (y_new, y_new[3], a_end, -1.0)
+        deviations = (state[2], state[3], state[0] - state[1] - x_eq, state[1] - z_eq)
+        second = third = 0.0
+        for i in range(4):
+            second += forms[0, i] * deviations[i]
+            third += forms[1, i] * deviations[i]
+        if not (side * speed + min(0.0, side * back * rate) * half
+                + min(0.0, side * second) * half ** 2 / 2.0
+                + min(0.0, side * back * third) * half ** 3 / 6.0 - remainder) > 0.0:
+            return False
+    return True
+
+
+#: The narrowest part of a step that first_turn looks into (a pair of turns closer than this
+#: is a graze of the speed on zero, seen only if the part's ends show it).
+NARROWEST_PART = 2.0 ** -30
+
+
+@njit(**CALLED)
+def first_turn(start, y0, y_new, rcont, scan, tolerance):
+    """The wheel's first turn in a step: the first point where its speed (component 3 of the
+    step's dense output, `start` at the step's start, nonzero) reaches zero or passes it, as a
+    bracket (lo, hi, speed at lo, speed at hi); hi > 1 if there is none.
+
+    The step's ends alone miss a turn and its way back inside one step. Here the step is looked
+    into in dyadic parts, left to right, on the Bernstein coefficients of the speed in each
+    (:func:`dense_bernstein`). The polynomial lies in their convex hull, and it has at most as
+    many roots inside a part as they change sign (Descartes' rule of signs in the Bernstein
+    basis). So a part whose coefficients keep the start's sign holds no turn; one with a single
+    change of sign holds exactly one (the bracket); one with more is halved, down to
+    NARROWEST_PART. (A step with a single change over it gives the bracket [0, 1], as the signs
+    at its ends.) Coefficients within the speed's `tolerance` of zero count as zero: a turn and
+    back by less than the integrator resolves (a wheel at rest to rounding) is seen only where
+    the step's ends show it, as before this scan."""
+    side = 1.0 if start > 0.0 else -1.0
+    x, w = 0.0, 1.0
+    while x < 1.0:
+        dense_bernstein(x, w, y0, rcont, 3, scan)
+        if x == 0.0:
+            scan[0, 0] = start
+        changes, last = 0, 1.0
+        for j in range(8):
+            value = side * scan[j, 0]
+            if abs(value) > tolerance and (value > 0.0) != (last > 0.0):
+                changes, last = changes + 1, value
+        end = side * scan[7, 0]
+        if changes == 1 or (changes == 0 and end == 0.0) or (changes > 1 and w <= NARROWEST_PART
+                                                             and end <= 0.0):
+            # (the speed at the part's ends: its first and last coefficients, the step's own
+            # at the step's end)
+            g_lo, g_hi = scan[0, 0], y_new[3] if x + w == 1.0 else scan[7, 0]
+            if side * g_lo > 0.0 >= side * g_hi:
+                return x, x + w, g_lo, g_hi
+        elif changes > 1 and w > NARROWEST_PART:
+            w *= 0.5
+            continue
+        x += w
+        while w < 1.0 and math.floor(x / (2.0 * w)) == x / (2.0 * w):
+            w *= 2.0
+    if side * start > 0.0 >= side * y_new[3]:  # (the ends' signs, where rounding hid it inside)
+        return 0.0, 1.0, start, y_new[3]
+    return 2.0, 2.0, 0.0, 0.0
+
+
 #: root's argument types (see softfall.engine.cache.parts)
 ROOT_TYPES = (types.int64, types.float64, types.float64, types.float64, types.float64, VECTOR,
               TABLE, VECTOR, types.int64, types.float64, types.float64, VECTOR, VECTOR,

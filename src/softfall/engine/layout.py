@@ -55,11 +55,14 @@ SINKAGE, DWELL, PULL_OUT, ELASTIC, DONE = 1, 2, 3, 4, 5
 S_AUDIT_DEVIATION, S_AUDIT_LARGEST, S_MAX_STEP, S_E0 = range(27, 31)
 STATE_SIZE = 31  # S_REST: 3 values (Wong's line's slope, its rest depth, the margin's threshold)
 #: Rows of a case's workspace (6 columns each): the DOP853 stages (with the dense output's), its
-#: dense output's 7 rows, scratch states, the event values at a closed-form piece's ends, and
-#: the absolute tolerances of the state vector.
-W_STAGES, W_RCONT, W_Y, W_NEW, W_TRIAL, W_PROBE, W_START, W_GA, W_GB, W_ATOL = (
-    0, 16, 23, 24, 25, 26, 27, 28, 29, 30)
-WORK_ROWS = 31
+#: dense output's 7 rows, scratch states, the event values at a closed-form piece's ends, the
+#: absolute tolerances of the state vector, (in column 0 of its 8 rows) the Bernstein
+#: coefficients of the wheel's speed on a part of a step (softfall.engine.events.first_turn),
+#: and, on Wong's line, the linear forms of the wheel's speed's second to fourth derivatives
+#: (softfall.engine.events.line_forms).
+W_STAGES, W_RCONT, W_Y, W_NEW, W_TRIAL, W_PROBE, W_START, W_GA, W_GB, W_ATOL, W_SCAN, \
+    W_FORMS = 0, 16, 23, 24, 25, 26, 27, 28, 29, 30, 31, 39
+WORK_ROWS = 42
 
 #: Compiled once, cached on disk. "contract" lets a * b + c be one fused multiply-add (one
 #: rounding instead of two, where the CPU has it): each stage of a step waits on the last, and

@@ -33,7 +33,11 @@ from .events import (
     WHEEL_SPEED,
     crossed,
     event_value,
+    first_turn,
+    line_forms,
+    line_speed_keeps_sign,
     root,
+    state_at,
 )
 from .layout import (
     BEYOND_RADIUS,
@@ -88,11 +92,13 @@ from .layout import (
     TABLE,
     VECTOR,
     W_ATOL,
+    W_FORMS,
     W_GA,
     W_GB,
     W_NEW,
     W_PROBE,
     W_RCONT,
+    W_SCAN,
     W_STAGES,
     W_START,
     W_TRIAL,
@@ -131,25 +137,19 @@ def tolerances(p, atol):
 
 @njit(**CALLED)
 def step_event(stage, candidate, ascending, surface, radius, line):
-    """Event `candidate` (0-2) of an integrated stage: (kind, level, direction; kind -1: none).
-    Sinkage: the deepest point (0), the radius reached (1). Wong's line: its end (0: the release
-    rising, z_A sinking), the wheel's turn (1), rest (2). (A sinkage step that
-    :func:`still_sinking` clears skips these: the two must change together.)"""
+    """Event `candidate` of an integrated stage: (kind, level, direction). Sinkage: the deepest
+    point (0), the radius reached (1). Wong's line: its end (0: the release rising, z_A
+    sinking), rest (2); the wheel's turn on it (1) is :func:`step_events`'. (A sinkage step
+    that :func:`still_sinking` clears skips these: the two must change together.)"""
     if stage == SINKAGE:
         if candidate == 0:
             return WHEEL_SPEED, 0.0, -1
-        if candidate == 1:
-            return WHEEL_DEPTH, surface + radius, 1
-        return -1, 0.0, 0
+        return WHEEL_DEPTH, surface + radius, 1
     if candidate == 2:
         return LINE_REST, 0.0, 1
-    if ascending:  # release from the line, or the wheel's highest point
-        if candidate == 1:
-            return WHEEL_SPEED, 0.0, 1
+    if ascending:  # release from the line
         return WHEEL_DEPTH, line[0] - line[1] / line[2], -1
-    if candidate == 1:  # back onto the virgin curve, or the wheel's deepest point
-        return WHEEL_SPEED, 0.0, -1
-    return WHEEL_DEPTH, line[0], 1
+    return WHEEL_DEPTH, line[0], 1  # back onto the virgin curve
 
 
 @njit(**INLINED)
@@ -164,28 +164,52 @@ def still_sinking(y_new, surface, radius, stages):
 
 @njit(**CALLED)
 def step_events(stage, ascending, first_step, y, y_new, h, p, surface, pressure_coefficient,
-                k_z, line, nodes, weights, x_eq, rest, stages, trial, probe, rcont):
+                k_z, line, nodes, weights, x_eq, rest, stages, trial, probe, rcont, scan, atol,
+                forms):
     """The earliest event inside an accepted step y -> y_new of an integrated stage, located on
     the dense output (whose 7 rows it leaves in `rcont`): (theta, candidate; theta > 1 and -1
-    if none). (Views of arrays are made by the caller, once: each made here, at every step,
-    would cost an atomic reference count, and these took a third of a run.)"""
+    if none). On Wong's line, the wheel's first turn in the step (:func:`first_turn`, which
+    sees a turn and its way back inside one step too) unless its speed surely keeps its sign
+    (:func:`line_speed_keeps_sign`), and before it, where z_us is monotone, the line's end or
+    rest, each of which the signs at that piece's ends then show. (Views of arrays are made by
+    the caller, once: each made here, at every step, would cost an atomic reference count, and
+    these took a third of a run.)"""
     dense_ready = False
-    best, fired = 2.0, -1
-    for candidate in range(3):
+    best, fired, end = 2.0, -1, y_new
+    if stage == ELASTIC:
+        start = y[3]
+        if start == 0.0:  # a piece starts at a turn: its speed's sign is the stage's
+            start = STAND_IN if not ascending else -STAND_IN
+        if not line_speed_keeps_sign(start, y, y_new, stages[0, 3], stages[STAGES, 3], h, p,
+                                     rest, forms):
+            dense_rows(y, y_new, h, stages, p, stage, surface, pressure_coefficient, k_z, line,
+                       nodes, weights, trial, rcont, 3, 4)  # (the speed's rows first)
+            lo, hi, g_lo, g_hi = first_turn(start, y, y_new, rcont, scan, atol[3])
+            if hi <= 1.0:
+                dense_rows(y, y_new, h, stages, p, stage, surface, pressure_coefficient, k_z,
+                           line, nodes, weights, trial, rcont, 0, 6)
+                dense_ready = True
+                best = root(ON_STEP, lo, hi, g_lo, g_hi, y, rcont, p, WHEEL_SPEED, 0.0, x_eq,
+                            rest, probe, 1e-15)
+                fired = 1
+                state_at(ON_STEP, best, y, rcont, p, trial)  # (the turn's state)
+                end = trial
+    for candidate in range(2):
+        if stage == ELASTIC and candidate == 1:
+            candidate = 2  # (1 is the turn)
         kind, level, direction = step_event(stage, candidate, ascending, surface, p[5], line)
-        if kind < 0:
-            continue
         g0 = event_value(kind, y, p, level, x_eq, rest)
-        g1 = event_value(kind, y_new, p, level, x_eq, rest)
+        g1 = event_value(kind, end, p, level, x_eq, rest)
         if g0 == 0.0 and first_step:
             g0 = -direction * STAND_IN  # a piece starts on its boundary, not past it
         if not crossed(g0, g1, direction):
             continue
         if not dense_ready:
             dense_rows(y, y_new, h, stages, p, stage, surface, pressure_coefficient, k_z, line,
-                       nodes, weights, trial, rcont)
+                       nodes, weights, trial, rcont, 0, 6)
             dense_ready = True
-        at = root(ON_STEP, 0.0, 1.0, g0, g1, y, rcont, p, kind, level, x_eq, rest, probe, 1e-15)
+        at = root(ON_STEP, 0.0, min(best, 1.0), g0, g1, y, rcont, p, kind, level, x_eq, rest,
+                  probe, 1e-15)
         if at < best:
             best, fired = at, candidate
     if stage == SINKAGE and fired != 0 and stages[0, 3] < 0.0 <= stages[STAGES, 3]:
@@ -194,7 +218,7 @@ def step_events(stage, ascending, first_step, y, y_new, h, p, surface, pressure_
         # resolves), as the reference engine checks too
         if not dense_ready:
             dense_rows(y, y_new, h, stages, p, stage, surface, pressure_coefficient, k_z, line,
-                       nodes, weights, trial, rcont)
+                       nodes, weights, trial, rcont, 0, 6)
         turn = root(ON_STEP, 0.0, 1.0, h * stages[0, 3], h * stages[STAGES, 3], y, rcont, p,
                     SPEED_TURN, 0.0, x_eq, rest, probe, 1e-15)
         dense(turn, y, rcont, probe)
@@ -203,14 +227,6 @@ def step_events(stage, ascending, first_step, y, y_new, h, p, surface, pressure_
                       WHEEL_SPEED, 0.0, x_eq, rest, probe, 1e-15)
             if at < best:
                 best, fired = at, 0
-    if stage == ELASTIC and fired == 1:
-        # a turn beyond the line's end: the end was passed and left in this step
-        boundary = line[0] - line[1] / line[2] if ascending else line[0]
-        dense(best, y, rcont, probe)
-        if (probe[1] > boundary) != ascending and probe[1] != boundary:
-            best = root(ON_STEP, 0.0, best, y[1] - boundary, probe[1] - boundary, y, rcont, p,
-                        WHEEL_DEPTH, boundary, x_eq, rest, probe, 1e-15)
-            fired = 0
     return best, fired
 
 
@@ -226,6 +242,7 @@ def integrate(p, nodes, weights, samples, state, state_vector, work):
     stages, rcont = work[W_STAGES:W_STAGES + EXTENDED], work[W_RCONT:W_RCONT + 7]
     y, y_new, trial, probe, atol = work[W_Y], work[W_NEW], work[W_TRIAL], work[W_PROBE], \
         work[W_ATOL]
+    scan, forms = work[W_SCAN:W_SCAN + 8], work[W_FORMS:W_FORMS + 3]
     audit = state[S_AUDIT_DEVIATION:S_AUDIT_DEVIATION + 2]
     line, rest = state[S_LINE_DEPTH:S_LINE_DEPTH + 3], state[S_REST:S_REST + 3]
     for i in range(6):  # (a copy: the state vector's stores then wait on nothing else's)
@@ -268,7 +285,7 @@ def integrate(p, nodes, weights, samples, state, state_vector, work):
         else:
             best, fired = step_events(stage, ascending, first_step, y, y_new, h, p, surface,
                                       pressure_coefficient, k_z, line, nodes, weights, x_eq,
-                                      rest, stages, trial, probe, rcont)
+                                      rest, stages, trial, probe, rcont, scan, atol, forms)
         if fired >= 0:  # the event's state, and f there; else FSAL: the last stage is f(y_new)
             dense(best, y, rcont, y_new)
             force = rhs(y_new, p, stage, surface, pressure_coefficient, k_z, line, nodes,
@@ -365,6 +382,7 @@ def elastic_stage(p, nodes, weights, falls, samples, state, y, work):
     # the rest margin (kind LINE_REST): energy below that of reaching either end of the line
     rest[2] = 0.5 * line[2] * min(z_a - z_eq, z_eq - release) ** 2 if release < z_eq < z_a \
         else -1e300
+    line_forms(p, line[2], work[W_FORMS:W_FORMS + 3])
     if event_value(LINE_REST, y, p, 0.0, p[0] * p[4] / p[2], rest) > 0:
         finish(state, REST)
         return
