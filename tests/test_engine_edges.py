@@ -535,8 +535,8 @@ def _line_in_closed_form(line, state, times):
 def test_a_turn_and_back_inside_one_step_on_wongs_line_does_not_hide_z_a():
     # Both engines' stage on the line, from the state above, must end where the closed form
     # first crosses z_A (back onto the virgin curve), not at its next crossing 0.67 ms later,
-    # where both ended before the line's steps were looked into. Tolerance 1e-9 s (measured:
-    # 1e-15 s; the integration at rtol 1e-8 moves the crossing by far less).
+    # where both ended before the line's steps were looked into. Tolerance 1e-9 s, far below
+    # those 0.67 ms (measured: 6.7e-14 s in both).
     from scipy.optimize import brentq
 
     from softfall.engine import driver, layout

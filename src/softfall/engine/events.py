@@ -112,7 +112,6 @@ def dense_bernstein(x, w, y0, rcont, i, scan):
         scan[j, 0] += y0[i]
 
 
-
 @njit(**INLINED)
 def line_rate(form, p, slope):
     """The time derivative, on Wong's line, of a linear form of the state's deviations from
