@@ -261,6 +261,19 @@ def test_the_reference_finds_a_hop_inside_one_step_of_its_ascent(case):
             tight.falls["flight_apex [m]"].iloc[0], rel=1e-6), engine
 
 
+def _fast_case_at_contact(scenario):
+    """The fast engine's arrays of `scenario`'s case at first contact (driver.start_case), for
+    a test to set a stage's state in: (row, nodes, weights, falls, state, y, work)."""
+    from softfall.engine import driver, layout
+
+    row = fast_engine.parameters_of(scenario)
+    nodes, weights = fast_engine.quadrature(scenario.soil.n, scenario.options.force_law)
+    falls = np.full((scenario.run.max_falls, len(fast_engine.FALL_FIELDS)), np.nan)
+    state, y, work = np.zeros(layout.STATE_SIZE), np.zeros(6), np.zeros((layout.WORK_ROWS, 6))
+    driver.start_case(row, falls, state, y, work)
+    return row, nodes, weights, falls, state, y, work
+
+
 def test_a_dwell_that_begins_level_with_f_max_sinks_again_as_the_load_rises():
     """Both engines' dwell from a state of the wheel at rest at 20 mm with the load on it half
     the load tolerance (5e-10 of the weight) above F(s_max) and rising (the sprung mass moving
@@ -291,11 +304,7 @@ def test_a_dwell_that_begins_level_with_f_max_sinks_again_as_the_load_rises():
     stage, t, _ = reference.dwell(0.0, y.copy())
     assert stage == reference.sinkage and t == pytest.approx(expected, rel=1e-3)
 
-    row = fast_engine.parameters_of(scenario)
-    nodes, weights = fast_engine.quadrature(scenario.soil.n, scenario.options.force_law)
-    falls = np.full((4, len(fast_engine.FALL_FIELDS)), np.nan)
-    state, state_vector, work = np.zeros(L.STATE_SIZE), np.zeros(6), np.zeros((L.WORK_ROWS, 6))
-    driver.start_case(row, falls, state, state_vector, work)
+    row, nodes, weights, falls, state, state_vector, work = _fast_case_at_contact(scenario)
     state_vector[:] = y
     state[L.S_STAGE] = L.DWELL
     driver.advance(row, nodes, weights, falls, np.zeros((0, 12)), state, state_vector, work)
@@ -562,11 +571,7 @@ def test_a_turn_and_back_inside_one_step_on_wongs_line_does_not_hide_z_a():
                                        ascending=False)
     assert follows == reference.sinkage and t == pytest.approx(crossing, abs=1e-9)
 
-    row = fast_engine.parameters_of(GRAZE)
-    nodes, weights = fast_engine.quadrature(GRAZE.soil.n, GRAZE.options.force_law)
-    falls = np.full((5, len(fast_engine.FALL_FIELDS)), np.nan)
-    state, y, work = np.zeros(layout.STATE_SIZE), np.zeros(6), np.zeros((layout.WORK_ROWS, 6))
-    driver.start_case(row, falls, state, y, work)
+    row, nodes, weights, falls, state, y, work = _fast_case_at_contact(GRAZE)
     state[layout.S_LINE_DEPTH:layout.S_LINE_DEPTH + 3] = (
         GRAZE_Z_A, *unloading_line(row, GRAZE_Z_A, state[layout.S_PRESSURE_COEFFICIENT],
                                    state[layout.S_K_Z], nodes, weights)[:2])

@@ -602,3 +602,31 @@ def test_the_line_speed_bound_never_clears_a_step_in_which_the_speed_turns():
         turned += changes > 0
         assert not (keeps and changes > 0)
     assert cleared > 0.8 * (4_000 - turned) and turned > 400  # (measured: 90 %, 1,222)
+
+
+@pytest.mark.parametrize("damping", [0.0, 300.0])
+def test_the_line_forms_are_the_rows_of_the_systems_powers(damping):
+    # On Wong's line the state's deviations x = (z_s, z_us, v_s, v_us) - equilibrium obey
+    # x' = M x, so the k-th time derivative of the wheel's speed is row 3 of M^k times x.
+    # line_forms gives the 2nd to 4th as forms of (v_s, v_us, d_s, d_us) with d_s = x_0 - x_1,
+    # d_us = x_1: (l_0, l_1, l_2, l_3) . (v_s, v_us, x_0 - x_1, x_1). Tolerance 1e-12 of the
+    # largest coefficient (rounding in a few products).
+    from softfall.engine.events import line_forms
+    from softfall.fast import PARAMETERS
+
+    m_s, m_us, k_s, slope = 40.0, 10.0, 2e4, 3e6
+    p = np.zeros(len(PARAMETERS))
+    p[:5] = m_s, m_us, k_s, damping, 9.81
+    system = np.array([[0, 0, 1, 0], [0, 0, 0, 1],
+                       [-k_s / m_s, k_s / m_s, -damping / m_s, damping / m_s],
+                       [k_s / m_us, -(k_s + slope) / m_us, damping / m_us, -damping / m_us]])
+    forms = np.zeros((3, 6))
+    line_forms(p, slope, forms)
+    for row, power in enumerate((2, 3, 4)):
+        l_0, l_1, l_2, l_3 = forms[row, :4]
+        expected = np.linalg.matrix_power(system, power)[3]
+        np.testing.assert_allclose([l_2, l_3 - l_2, l_0, l_1], expected, rtol=0,
+                                   atol=1e-12 * np.abs(expected).max())
+    l_0, l_1, l_2, l_3 = forms[2, :4]
+    assert forms[0, 4] == pytest.approx(l_0 ** 2 / m_s + l_1 ** 2 / m_us + l_2 ** 2 / k_s
+                                        + l_3 ** 2 / slope, rel=1e-12)

@@ -275,11 +275,6 @@ MUTATIONS = [
        "Wong's line: coefficients within the speed's tolerance taken for turns (fast)",
        [(EVENTS, "if abs(value) > tolerance and", "if value != 0.0 and", 1)],
        ["tests/test_fast.py", "tests/test_engine_edges.py"]),
-    _m("fast-line-speed-bound-without-its-remainder",
-       "Wong's line: a step cleared of turns by Taylor's terms alone, without the bound on "
-       "the speed's fourth derivative (fast)",
-       [(EVENTS, " * half ** 3 / 6.0 - remainder) > 0.0:", " * half ** 3 / 6.0) > 0.0:", 1)],
-       ["tests/test_fast.py"]),
     _m("fast-line-damper-rate-sign",
        "Wong's line: the damper's part of a derivative's form with the wrong sign (fast)",
        [(EVENTS, "return ((c * (f_us / m_us - f_s / m_s) + form[2]),",

@@ -154,9 +154,9 @@ def line_speed_keeps_sign(start, y, y_new, a_start, a_end, h, p, rest, forms):
     at the step's ends, and the fourth is at most sqrt(2 E sum l_i^2 / w_i) all through the step
     (Cauchy and Schwarz in the energy's weights w: m_s, m_us, k_s, S). Taylor's bound from each
     end over half the step then holds the speed (signed as the start's) above zero in each
-    half, or does not say. (A third-order bound said nothing in a fifth of the steps on the
-    line of random Wong cases, mostly where the sprung mass's energy dwarfs the wheel's swing;
-    this one in 6 %, next to its turns.)"""
+    half, or does not say. (Of the steps on the line of random Wong cases whose ends' speeds
+    have one sign, a third-order bound said nothing for 22 %, mostly where the sprung mass's
+    energy dwarfs the wheel's swing; this one for 6 %, next to the turns.)"""
     slope, z_eq, x_eq = rest[0], rest[1], p[0] * p[4] / p[2]
     side = 1.0 if start > 0.0 else -1.0
     if not side * y_new[3] > 0.0:
