@@ -596,7 +596,7 @@ def test_the_line_speed_bound_never_clears_a_step_in_which_the_speed_turns():
         forms = np.zeros((3, 6))
         line_forms(p, slope, forms)
         keeps = line_speed_keeps_sign(y[3], np.append(y, [0.0, 0.0]), y_new, *accelerations,
-                                      h, p, np.array([slope, z_eq, 0.0]), forms)
+                                      h, p, x_eq, np.array([slope, z_eq, 0.0]), forms)
         changes = np.count_nonzero(np.diff(np.sign(path[:, 3])))
         cleared += keeps
         turned += changes > 0

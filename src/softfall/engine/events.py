@@ -30,6 +30,15 @@ STAND_IN = 1e-300
 
 
 @njit(**INLINED)
+def line_energy(y, p, x_eq, rest):
+    """Energy [J] of the two masses on Wong's line about their equilibrium (kinetic, the
+    suspension's spring about its static stretch x_eq, the line's about z_eq = rest[1], of
+    slope rest[0]), which never grows there: the damper only takes from it."""
+    return (0.5 * p[0] * y[2] ** 2 + 0.5 * p[1] * y[3] ** 2
+            + 0.5 * p[2] * (y[0] - y[1] - x_eq) ** 2 + 0.5 * rest[0] * (y[1] - rest[1]) ** 2)
+
+
+@njit(**INLINED)
 def event_value(kind, y, p, level, x_eq, rest):
     """Event functions of the stages, as signed distances to the boundary."""
     if kind == WHEEL_SPEED:
@@ -47,9 +56,7 @@ def event_value(kind, y, p, level, x_eq, rest):
         weight = (p[0] + p[1]) * p[4]
         return min(weight + LOAD_TOLERANCE * weight - bound, level - weight - bound)
     # LINE_REST: rest margin on Wong's elastic line; rest = (slope, z_eq, threshold)
-    energy = (0.5 * p[0] * y[2] ** 2 + 0.5 * p[1] * y[3] ** 2
-              + 0.5 * p[2] * (y[0] - y[1] - x_eq) ** 2 + 0.5 * rest[0] * (y[1] - rest[1]) ** 2)
-    return rest[2] - energy
+    return rest[2] - line_energy(y, p, x_eq, rest)
 
 
 @njit(**CALLED)
@@ -115,7 +122,8 @@ def dense_bernstein(x, w, y0, rcont, i, scan):
 @njit(**INLINED)
 def line_rate(form, p, slope):
     """The time derivative, on Wong's line, of a linear form of the state's deviations from
-    equilibrium (v_s, v_us, the suspension's, the line's): that form, as a 4-tuple. (On the line
+    equilibrium (v_s, v_us, the suspension's, the line's): that form, as a 4-tuple. (On the line,
+    Eqs. 25-26 with the soil force of Wong's line, Eq. 8, less their equilibrium:
     a_s = (-k_s d_s - c (v_s - v_us)) / m_s, a_us = (k_s d_s + c (v_s - v_us) - S d_us) / m_us,
     d_s' = v_s - v_us, d_us' = v_us.)"""
     m_s, m_us, k_s, c = p[0], p[1], p[2], p[3]
@@ -142,30 +150,28 @@ def line_forms(p, slope, forms):
 
 
 @njit(**CALLED)
-def line_speed_keeps_sign(start, y, y_new, a_start, a_end, h, p, rest, forms):
+def line_speed_keeps_sign(start, y, y_new, a_start, a_end, h, p, x_eq, rest, forms):
     """Whether the wheel's speed surely keeps its sign through a step of h [s] on Wong's line
     from y (speed `start`, acceleration `a_start`) to y_new (`a_end`), so that no turn need be
     looked for inside it (:func:`first_turn`).
 
     On the line the two masses are a linear damped oscillator about their equilibrium (the
-    suspension's x_eq, the line's z_eq = rest[1]; slope S = rest[0]), whose energy E about it,
-    kinetic and both springs', never grows. Each time derivative of the wheel's speed is a
-    linear form l of the state's deviations (:func:`line_forms`): the second and third are known
-    at the step's ends, and the fourth is at most sqrt(2 E sum l_i^2 / w_i) all through the step
-    (Cauchy and Schwarz in the energy's weights w: m_s, m_us, k_s, S). Taylor's bound from each
-    end over half the step then holds the speed (signed as the start's) above zero in each
-    half, or does not say. (Of the steps on the line of random Wong cases whose ends' speeds
-    have one sign, a third-order bound said nothing for 22 %, mostly where the sprung mass's
-    energy dwarfs the wheel's swing; this one for 6 %, next to the turns.)"""
-    slope, z_eq, x_eq = rest[0], rest[1], p[0] * p[4] / p[2]
+    suspension's static stretch x_eq, the line's z_eq = rest[1]; slope S = rest[0]), whose
+    energy E about it (:func:`line_energy`) never grows. Each time derivative of the wheel's
+    speed is a linear form l of the state's deviations (:func:`line_forms`): the second and
+    third are known at the step's ends, and the fourth is at most sqrt(2 E sum l_i^2 / w_i)
+    all through the step (Cauchy and Schwarz in the energy's weights w: m_s, m_us, k_s, S).
+    Taylor's bound from each end over half the step then holds the speed (signed as the
+    start's) above zero in each half, or does not say. (Of the steps on the line of random
+    Wong cases whose ends' speeds have one sign, a third-order bound said nothing for 22 %,
+    mostly where the sprung mass's energy dwarfs the wheel's swing; this one for 6 %, next to
+    the turns.)"""
+    z_eq = rest[1]
     side = 1.0 if start > 0.0 else -1.0
     if not side * y_new[3] > 0.0:
         return False
-    spring = y[0] - y[1] - x_eq
-    energy = 0.5 * (p[0] * y[2] ** 2 + p[1] * y[3] ** 2 + p[2] * spring ** 2
-                    + slope * (y[1] - z_eq) ** 2)
     half = 0.5 * h
-    remainder = math.sqrt(2.0 * energy * forms[0, 4]) * half ** 4 / 24.0
+    remainder = math.sqrt(2.0 * line_energy(y, p, x_eq, rest) * forms[0, 4]) * half ** 4 / 24.0
     for end in range(2):  # (from the end, back in time: odd derivatives change sign)
         state, speed, rate, back = (y, start, a_start, 1.0) if end == 0 else \
             (y_new, y_new[3], a_end, -1.0)

@@ -181,7 +181,7 @@ def step_events(stage, ascending, first_step, y, y_new, h, p, surface, pressure_
         if start == 0.0:  # a piece starts at a turn: its speed's sign is the stage's
             start = STAND_IN if not ascending else -STAND_IN
         if not line_speed_keeps_sign(start, y, y_new, stages[0, 3], stages[STAGES, 3], h, p,
-                                     rest, forms):
+                                     x_eq, rest, forms):
             dense_rows(y, y_new, h, stages, p, stage, surface, pressure_coefficient, k_z, line,
                        nodes, weights, trial, rcont, 3, 4)  # (the speed's rows first)
             lo, hi, g_lo, g_hi = first_turn(start, y, y_new, rcont, scan, atol[3])
