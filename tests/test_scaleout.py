@@ -154,6 +154,39 @@ def test_ctrl_c_to_a_cluster_sweep_stops_it_cleanly_and_it_resumes(uninterrupted
     _resume_and_compare(spec, out, reference)
 
 
+class _CtrlCInAFinalizer:
+    """A Ctrl-C that comes while Python runs a finalizer, as an asyncio future's in Dask's
+    client (seen in CI): Python cannot raise it out of ``__del__``."""
+
+    def __del__(self):
+        signal.raise_signal(signal.SIGINT)
+        sum(range(3))  # a call: Python runs the handler here, inside __del__
+
+
+def test_a_ctrl_c_lost_in_a_finalizer_still_stops_the_study_at_the_chunks_end(
+        tmp_path, paper, capfd):
+    """Python drops it with a traceback printed and runs on; the study stops silently at the
+    chunk's end all the same, and resumes to the uninterrupted result."""
+    cases = pd.DataFrame({"drop_height": np.linspace(0.02, 0.5, 200)})
+    seen = []
+
+    def progress(done):
+        seen.append(done)
+        if done == 40:
+            _CtrlCInAFinalizer()
+
+    store = tmp_path / "study.zarr"
+    with pytest.raises(KeyboardInterrupt):
+        run_study(paper, cases, store=store, chunk_cases=40, progress=progress)
+    assert seen == [0, 40]
+    assert complete_chunks(store) == 1
+    assert capfd.readouterr().err == ""
+    resumed = run_study(paper, cases, store=store, resume=True)
+    whole = run_study(paper, cases, chunk_cases=40)
+    for name in whole.data_vars:
+        np.testing.assert_array_equal(resumed[name], whole[name], err_msg=name)
+
+
 def test_a_resume_of_a_different_study_is_refused_and_changes_nothing(uninterrupted, tmp_path):
     spec, reference = uninterrupted
     other = tmp_path / "other.toml"

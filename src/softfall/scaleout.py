@@ -35,6 +35,7 @@ import os
 import re
 import shutil
 import signal
+import sys
 import threading
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -251,6 +252,33 @@ def interrupts_held() -> Iterator[None]:
         previous(signal.SIGINT, caught[0])
 
 
+@contextlib.contextmanager
+def lost_interrupts() -> Iterator[Callable[[], None]]:
+    """Yields a check that raises KeyboardInterrupt if a Ctrl-C was lost in the block. Python
+    cannot raise an exception out of a finalizer (``__del__``): one that came as it ran (an
+    asyncio future's, as Dask's client lets one go) is printed, "Exception ignored in ...", a
+    traceback, and the run goes on. Here such a KeyboardInterrupt is kept, unprinted, for the
+    check (Python's other unraisable exceptions are handled as before)."""
+    lost = []
+    previous = sys.unraisablehook
+
+    def keep_interrupts(unraisable):
+        if isinstance(unraisable.exc_value, KeyboardInterrupt):
+            lost.append(unraisable.exc_value)
+        else:
+            previous(unraisable)
+
+    def check():
+        if lost:
+            raise KeyboardInterrupt
+
+    sys.unraisablehook = keep_interrupts
+    try:
+        yield check
+    finally:
+        sys.unraisablehook = previous
+
+
 def _open_store(store: Path, study: _Study, resume: bool, keep_chunks: bool):
     """(zarr group, study, chunks to run) of `store`: a new one for `study`, or with `resume`
     an existing one, checked to hold the same study (with `keep_chunks`, in the store's chunk
@@ -398,6 +426,7 @@ def run_study(base: Scenario, cases: pd.DataFrame, *, scheduler: str = "threads"
                    int(rows[:, fast.P["max_falls"]].max(initial=1)), reduce)
     results = {}
     with contextlib.ExitStack() as stack:  # the cluster first: one out of reach stops here
+        stop_if_interrupted = stack.enter_context(lost_interrupts())
         client = None if parsed.kind == "threads" else stack.enter_context(_dask_client(parsed))
         group, todo = None, list(range(study.chunks))
         if store is not None:
@@ -420,6 +449,8 @@ def run_study(base: Scenario, cases: pd.DataFrame, *, scheduler: str = "threads"
             done += study.size(chunk)
             if progress:
                 progress(done)
+            stop_if_interrupted()
+    stop_if_interrupted()  # (one lost as the cluster closed)
     if store is not None:
         with interrupts_held():
             return xr.open_zarr(store, consolidated=True).drop_vars(RECORD)
