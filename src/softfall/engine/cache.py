@@ -86,8 +86,8 @@ def compile_stages() -> None:
     """Compile the engine's stages into the disk cache, where the machine has two cores in two
     processes at once (part 1 of :func:`parts` in a child process; numba compiles under a
     lock, so threads would not help): the driver, compiled next, then finds them there. On two
-    cores the whole compile takes ~15 s instead of ~23 s. If the child fails (its error is
-    shown), this process compiles its part after its own; Ctrl-C stops both."""
+    cores the whole compile takes 19.5-21.1 s instead of 25.0-27.9 s. If the child fails (its
+    error is shown), this process compiles its part after its own; Ctrl-C stops both."""
     from ..batch import available_cores
 
     if available_cores() < 2:
