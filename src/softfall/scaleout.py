@@ -258,7 +258,11 @@ def lost_interrupts() -> Iterator[Callable[[], None]]:
     cannot raise an exception out of a finalizer (``__del__``): one that came as it ran (an
     asyncio future's, as Dask's client lets one go) is printed, "Exception ignored in ...", a
     traceback, and the run goes on. Here such a KeyboardInterrupt is kept, unprinted, for the
-    check (Python's other unraisable exceptions are handled as before)."""
+    check (Python's other unraisable exceptions are handled as before). Only in the main
+    thread, where Python handles signals (the hook is the process's)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield lambda: None
+        return
     lost = []
     previous = sys.unraisablehook
 
