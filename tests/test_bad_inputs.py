@@ -12,6 +12,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pandas as pd
 import pytest
 from click.testing import CliRunner
 
@@ -280,7 +281,7 @@ CASES = {
                                     "--scheduler 'tcp://127.0.0.1:9': cannot reach the "
                                     "scheduler"),
     "sweep chunk-cases zero": (sweep_on("--chunk-cases", "0"),
-                               "Invalid value for '--chunk-cases': 0 is not in the range x>=1"),
+                               "Invalid value for '--chunk-cases': 0 is not in the range 1<=x<="),
     "sweep store exists": (sweep_on(files={"out/sweep.zarr/.zgroup": '{"zarr_format": 2}'}),
                            "sweep.zarr' exists; refusing to overwrite (use --resume to "
                            "continue it, or --force to start over)"),
@@ -291,7 +292,7 @@ CASES = {
     "sweep values text": (sweep_with(GRID + 'n = { values = ["a"] }\n'),
                           "axes.n.values[0] = 'a': must be a number"),
     "sweep law unknown": (sweep_with(GRID + 'force_law = { values = ["x"] }\n'),
-                          "sweep case.force_law = 'x'"),
+                          "axes.force_law.values[0] = 'x': must be one of triangular"),
     "sweep random negative mass": (sweep_with("seed = 1\n" + GRID + 'sprung_mass = { '
                                               'distribution = "normal", mean = 1, sd = 50 }\n'),
                                    "sweep case.sprung_mass["),
@@ -342,7 +343,7 @@ CASES = {
                            "missing column 'pressure [unit]'"),
     "fit text pressure": (fit_with(csv_rows([row[:3] + ("high",) + row[4:]
                                              for row in TWO_PLATES])),
-                          "column 'pressure [Pa]': must hold numbers"),
+                          "column 'pressure [Pa]'[0] = 'high': must be a number"),
     "fit negative sinkage": (fit_with(csv_rows([row[:2] + (-0.01,) + row[3:]
                                                 for row in TWO_PLATES[:1]] + TWO_PLATES[1:])),
                              "column 'sinkage [m]'[0] = -0.01: must be >= 0"),
@@ -363,6 +364,54 @@ CASES = {
     "fit outputs exist": ((["fit", "{tmp}/data.csv", "--out", "{tmp}/fit"],
                            {"data.csv": csv_rows(TWO_PLATES), "fit/soil.toml": "mine"}),
                           "fit.png, summary.csv, soil-covariance.csv missing"),
+    # --- an audit's finds -------------------------------------------------------------------
+    "sprung mass subnormal": (run_with(scenario(('"sprung_mass [kg]" = 40.0',
+                                                 '"sprung_mass [kg]" = 1e-320'))),
+                              "shortest natural period (0 s"),
+    "max_falls with a unit": (run_with(scenario(("max_falls = 8", '"max_falls [-]" = 2'))),
+                              "[run]: field 'max_falls [-]' takes no unit"),
+    "memory with a unit": (run_with(scenario(('memory = "reset"', '"memory [-]" = "plastic"'))),
+                           "[model]: field 'memory [-]' takes no unit"),
+    "body with a unit": (run_with(scenario(('body = "earth"', '"body [planet]" = "moon"'))),
+                         "field 'body [planet]' takes no unit"),
+    "name with a unit": (run_with(scenario(('name = "paper"', '"name [x]" = "paper"'))),
+                         "scenario: field 'name [x]' takes no unit"),
+    "soil notes with a unit": (run_with(scenario(("[soil]", '[soil]\n"notes [x]" = "mine"'))),
+                               "field 'notes [x]' takes no unit"),
+    "description a number": (run_with(scenario(('description = "Quarter', 'description = 7\n'
+                                                '# "Quarter'))),
+                             "scenario.description = 7: must be a str"),
+    "body a list": (run_with(scenario(('body = "earth"', 'body = ["earth"]'))),
+                    "environment.body = ['earth']: must be one of"),
+    "newline in a key": (run_with(scenario(('"sprung_mass [kg]" = 40.0',
+                                            '"sprung_mass [kg]\\n" = 40.0'))),
+                         "field 'sprung_mass [kg]\\n': not of the form 'name [unit]'"),
+    "out name too long": (run_with(PAPER, "--out", "{tmp}/" + "a" * 300),
+                          "File name too long"),
+    "sweep choice as a range": (sweep_with('scenario = "paper.toml"\n[axes]\nforce_law = '
+                                           '{ start = 0, stop = 1, num = 2 }\n'),
+                                "axes.force_law: a choice takes values = [...]"),
+    "sweep choice a list": (sweep_with('scenario = "paper.toml"\n[axes]\nforce_law = '
+                                       '{ values = [["triangular"]] }\n'),
+                            "axes.force_law.values[0] = ['triangular']: must be one of"),
+    "sweep axis key unknown": (sweep_with('scenario = "paper.toml"\n[axes]\ndrop_height = '
+                                          '{ start = 0.1, stop = 0.2, num = 2, step = 0.01 }\n'),
+                               "axes.drop_height: unknown field 'step' here"),
+    "sweep values and distribution": (sweep_with(
+        'scenario = "paper.toml"\n[axes]\ndrop_height = { values = [0.1], '
+        'distribution = "uniform", low = 0, high = 1 }\n'),
+        "axes.drop_height: unknown field 'distribution' here"),
+    "sweep distribution key unknown": (sweep_with(
+        'scenario = "paper.toml"\nsamples = 2\n[axes]\ndrop_height = { distribution = '
+        '"uniform", low = 0.1, high = 0.2, sd = 5 }\n'),
+        "axes.drop_height: unknown field 'sd' here"),
+    "sweep range overflows": (sweep_with(
+        'scenario = "paper.toml"\nsamples = 4\n[axes]\nk_c = { distribution = "uniform", '
+        'low = -1.7e308, high = 1.7e308 }\n'), "high - low = 1.7e+308 - -1.7e+308 must be"),
+    "sweep chunk huge": (sweep_on("--chunk-cases", "99999999999999999999"),
+                         "'--chunk-cases'"),
+    "sweep resume onto a user's file": (sweep_on("--resume", files={"out/sweep.nc": "mine"}),
+                                        "sweep.nc' exists"),
     # --- synth-bevameter -----------------------------------------------------------------------
     "synth size zero": (synth("--sizes", "0,0.2"), "--sizes = 0.0: must be > 0"),
     "synth size negative": (synth("--sizes", "-0.1"), "--sizes = -0.1"),
@@ -464,3 +513,50 @@ def test_a_batch_refuses_a_case_whose_soil_bears_nothing_under_gravity_scaling()
     with pytest.raises(SoftfallInputError, match=r"cases\[1\]: k_c/b \+ k_phi = -2\.67256e\+06 "
                                                  r"\(k_phi times g/g_0"):
         simulate_many(earth, pd.DataFrame({"gravity": [9.81, 1.62]}))
+
+
+#: A batch's arguments a caller may get wrong -> (keywords of simulate_many, what the error says)
+BAD_BATCHES = {
+    "chunk size negative": ({"cases": {"n": [1.0, 1.1]}, "chunk_size": -1},
+                            "chunk_size = -1: must be a whole number in [1,"),
+    "chunk size fraction": ({"cases": {"n": [1.0]}, "chunk_size": 2.5}, "chunk_size = 2.5"),
+    "workers negative": ({"cases": {"n": [1.0]}, "workers": -1}, "workers = -1"),
+    "workers text": ({"cases": {"n": [1.0]}, "workers": "2"}, "workers = '2': must be a number"),
+    "column twice": ({"cases": pd.DataFrame([[1.0, 1.1]], columns=["n", "n"])},
+                     "cases: column 'n' is given twice"),
+    "choice a list": ({"cases": {"force_law": [["triangular"]]}},
+                      "cases.force_law = ['triangular']: must be one of"),
+    "scalars": ({"cases": {"n": 1.0}}, "cases: must be a table of columns"),
+    "boolean": ({"cases": {"n": [True]}}, "cases.n[0] = True: must be a number"),
+    "text": ({"cases": {"max_falls": ["3"]}}, "cases.max_falls[0] = '3': must be a number"),
+    "complex": ({"cases": {"n": [1 + 1j]}}, "cases.n[0] = (1+1j): must be a number"),
+    "base a path": ({"base": "paper.toml", "cases": {"n": [1.0]}},
+                    "base = 'paper.toml': must be a Scenario"),
+}
+
+
+@pytest.mark.parametrize("case", BAD_BATCHES)
+def test_a_batch_refuses_bad_arguments_in_one_line(case, paper):
+    from softfall.batch import simulate_many
+    from softfall.errors import SoftfallInputError
+
+    keywords, expected = BAD_BATCHES[case]
+    keywords = {"base": paper, **keywords}
+    with pytest.raises(SoftfallInputError) as refused:
+        simulate_many(keywords.pop("base"), **keywords)
+    assert expected in str(refused.value) and "\n" not in str(refused.value), refused.value
+
+
+def test_names_and_paths_with_brackets_are_shown_as_written(tmp_path):
+    """Text a user wrote is not taken for console markup: "[/b]" in a scenario's name, a soil
+    set's name and source, and an output folder."""
+    (tmp_path / "s.toml").write_text(scenario(('name = "paper"', 'name = "[/bold]"')))
+    out = tmp_path / "r[/i]"
+    done = CliRunner().invoke(main, ["run", str(tmp_path / "s.toml"), "--out", str(out)])
+    assert done.exit_code == 0, (done.output, done.exception)
+    assert f"wrote {out / 'falls.csv'}" in done.stdout
+    (tmp_path / "soils.toml").write_text(SOIL_FILE.replace("[my-sand]", '["[/x]"]').replace(
+        'source = "mine"', 'source = "[/src]"'))
+    done = CliRunner().invoke(main, ["soils", "--file", str(tmp_path / "soils.toml")])
+    assert done.exit_code == 0, (done.output, done.exception)
+    assert "[/x]" in done.stdout and "[/src]" in done.stdout

@@ -213,17 +213,45 @@ def test_an_interrupted_set_leaves_no_file_under_its_final_name(tmp_path):
 
 
 def test_temporary_files_of_a_killed_run_are_cleaned_by_the_next_run(tmp_path):
+    """Only softfall's own temporaries of the files it writes, whose process is gone: not a
+    user's file that looks like one, not even when the run is refused."""
     out = tmp_path / "out"
     out.mkdir()
-    dead = out / ".falls.csv.99999999.0123456789ab.partial"  # no process has that id
+    dead = out / ".falls.csv.4999999.0123456789ab.partial"  # above Linux's largest process id
     alive = out / f".falls.csv.{os.getpid()}.0123456789ab.partial"  # a run still writing
-    dead.write_text("left by a killed run")
-    alive.write_text("being written")
-    result = CliRunner().invoke(main, ["run", str(EXAMPLES / "paper.toml"), "--out", str(out)])
+    users = [out / ".thesis.4999999.v2.partial", out / ".falls.csv.4999999.draft.partial",
+             out / ".notes.txt.4999999.0123456789ab.partial",  # (not a file this run writes)
+             out / ".falls.csv.99999999999999999999.0123456789ab.partial"]
+    for path in (dead, alive, *users):
+        path.write_text("kept")
+    (out / "falls.csv").write_text("mine")
+    refused = CliRunner().invoke(main, ["run", str(EXAMPLES / "paper.toml"), "--out", str(out)])
+    assert refused.exit_code == 2, refused.output
+    assert all(path.exists() for path in users)
+    result = CliRunner().invoke(main, ["run", str(EXAMPLES / "paper.toml"), "--out", str(out),
+                                       "--force"])
     assert result.exit_code == 0, result.output
     assert not dead.exists() and alive.exists()
     assert sorted(p.name for p in out.iterdir()) == sorted(
-        [alive.name, "energy.csv", "falls.csv", "result.nc", "timeseries.csv"])
+        [alive.name, *(p.name for p in users), "energy.csv", "falls.csv", "result.nc",
+         "timeseries.csv"])
+
+
+def test_a_dangling_link_under_an_outputs_name_is_refused_and_kept(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "falls.csv").symlink_to(tmp_path / "elsewhere.csv")  # (which does not exist)
+    result = CliRunner().invoke(main, ["run", str(EXAMPLES / "paper.toml"), "--out", str(out)])
+    assert result.exit_code == 2, result.output
+    assert "falls.csv' exists" in result.stderr
+    assert (out / "falls.csv").is_symlink() and sorted(os.listdir(out)) == ["falls.csv"]
+
+
+def test_an_output_file_goes_into_folders_made_for_it(tmp_path):
+    target = tmp_path / "new" / "sub" / "plates.csv"
+    result = CliRunner().invoke(main, ["synth-bevameter", "--out", str(target)])
+    assert result.exit_code == 0, result.output
+    assert target.read_text().startswith("plate_size [m]")
 
 
 def test_outputs_get_the_mode_open_gives_them(tmp_path):

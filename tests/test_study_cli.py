@@ -184,6 +184,20 @@ BAD_SPECS = {
                    "levels = 5: must be even"),
     "max_interval zero": ("sensitivity", BASE + "max_interval = 0\n" + TWO,
                           "max_interval = 0: must be in (0, 1]"),
+    "distribution a list": ("sensitivity", inputs(
+        'drop_height = { distribution = ["uniform"], low = 0, high = 1 }'),
+        "inputs.drop_height.distribution = ['uniform']: must be one of"),
+    "bounds in the far tail": ("uq", inputs(
+        'drop_height = { distribution = "normal", mean = 0.1, sd = 0.01, low = 5.0, '
+        'high = 6.0 }'), "has almost none of its mass (below 1e-09) in [5, 6]"),
+    "correlation given twice": ("uq", BASE + 'correlation = [["k_phi", "drop_height", 0.5], '
+                                '["drop_height", "k_phi", -0.5]]\n' + TWO,
+                                "correlation[1]: 'drop_height' and 'k_phi' are correlated twice"),
+    "too many cases": ("sensitivity", BASE + "samples = 16777216\n" + TWO
+                       + 'n = { distribution = "uniform", low = 0.9, high = 1.2 }\n'
+                       + 'suspension_damping = { distribution = "uniform", low = 50, high = 150 }\n'
+                       + 'sprung_mass = { distribution = "uniform", low = 30, high = 50 }\n',
+                       "sensitivity spec: 2.01e+08 cases; at most 1e+08"),  # 2^24 (2 5 + 2)
     "case beyond the engine": ("sensitivity", inputs(
         'drop_height = { distribution = "uniform", low = 0.05, high = 0.3 }',
         'k_phi = { distribution = "uniform", low = -1e7, high = -9e6 }'), "must be > 0"),

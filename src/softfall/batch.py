@@ -10,7 +10,7 @@ time series are not kept.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Hashable
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from typing import TYPE_CHECKING
 
@@ -81,12 +81,17 @@ def case_matrix(base, cases: pd.DataFrame, where: str = "cases") -> np.ndarray:
     """One row of fast-engine parameters per case, checked column by column (by the rules of
     :mod:`softfall.rules`, as a scenario's fields are) and as rows the engine can run; `where`
     names the cases in errors."""
+    from .scenario import Scenario
+
+    if not isinstance(base, Scenario):
+        raise SoftfallInputError(f"base = {base!r}: must be a Scenario (softfall.load_scenario "
+                                 "reads one)")
     rows = np.tile(fast.parameters_of(base), (len(cases), 1))
     for column in cases.columns:
         values = cases[column].to_numpy()
         if column in CHOICES:
             choices = CHOICES[column]
-            bad = [v for v in pd.unique(values) if v not in choices]
+            bad = [v for v in _distinct(values) if not isinstance(v, str) or v not in choices]
             if bad:
                 raise SoftfallInputError(
                     f"{where}.{column} = {bad[0]!r}: must be one of {', '.join(choices)}")
@@ -98,6 +103,14 @@ def case_matrix(base, cases: pd.DataFrame, where: str = "cases") -> np.ndarray:
         rows[:, fast.P[column]] = RULES[column].check_array(f"{where}.{column}", values)
     _check_rows(rows, base, where)
     return rows
+
+
+def _distinct(values: np.ndarray):
+    """The distinct values of a column (a list or table among them: the first such)."""
+    try:
+        return pd.unique(values)
+    except TypeError:  # (unhashable)
+        return [next(v for v in values if not isinstance(v, Hashable))]
 
 
 def _check_rows(rows, base, where):
@@ -148,9 +161,28 @@ def simulate_many(base: Scenario, cases: pd.DataFrame | dict, *, workers: int | 
     recorded. `progress`, if given, is called with the number of cases done after each chunk.
     The results do not depend on `workers` or `chunk_size`: each case runs alone.
     """
-    cases = pd.DataFrame(cases).reset_index(drop=True)
+    cases = case_table(cases)
     rows = case_matrix(base, cases)
+    workers, chunk_size = _count("workers", workers), _count("chunk_size", chunk_size)
     return batch_dataset(cases, *run_rows(rows, workers, chunk_size, progress))
+
+
+def _count(name: str, value) -> int | None:
+    """An optional count argument (None: the default), checked as a whole number >= 1."""
+    return None if value is None else int(RULES["count"].check(name, value))
+
+
+def case_table(cases) -> pd.DataFrame:
+    """`cases` (a DataFrame, or a dict of equal-length columns) as a DataFrame numbered from
+    0, its column names each once."""
+    try:
+        cases = pd.DataFrame(cases).reset_index(drop=True)
+    except (TypeError, ValueError) as error:
+        raise SoftfallInputError(f"cases: must be a table of columns ({error})") from None
+    repeated = cases.columns[cases.columns.duplicated()]
+    if len(repeated):
+        raise SoftfallInputError(f"cases: column {repeated[0]!r} is given twice")
+    return cases
 
 
 def run_rows(rows, workers=None, chunk_size=None, progress=None):

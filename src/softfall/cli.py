@@ -32,10 +32,13 @@ from .scaleout import chunk_option, scheduler_option
 
 #: Wide enough for the per-fall table when the output is a file or a pipe.
 PIPE_WIDTH = 160
-console = Console()
+#: Standard output: tables and results, with no markup (names, paths and units that users
+#: wrote, like "[/b]" or "[m]", are shown as they are). Standard error's lines mark their
+#: kind ("error:") and escape what they quote.
+console = Console(markup=False)
 errors = Console(stderr=True)
 if not console.is_terminal:
-    console = Console(width=PIPE_WIDTH)
+    console = Console(width=PIPE_WIDTH, markup=False)
 
 #: Per-fall columns shown in the terminal, with the unit they are shown in and its factor.
 SHOWN_COLUMNS = (
@@ -178,7 +181,7 @@ def fall_table(falls, title: str) -> Table:
     """The per-fall table as a rich Table, in readable units."""
     table = Table(title=title, title_justify="left")
     for _, label, unit, _ in SHOWN_COLUMNS:
-        table.add_column(escape(f"{label}\n[{unit}]" if unit else label), justify="right")
+        table.add_column(f"{label}\n[{unit}]" if unit else label, justify="right")
     for _, row in falls.iterrows():
         cells = []
         for column, _, _, factor in SHOWN_COLUMNS:
@@ -329,10 +332,10 @@ def fit(data, model, out_dir, cohesion, unit_weight, force):
     summary = pd.concat([f.table() for f in fits.values()], ignore_index=True)
     shown = Table(title=f"fits to {data}", title_justify="left")
     for column in ("model", "parameter", "value", "standard error", "unit", "R^2"):
-        shown.add_column(escape(column))
+        shown.add_column(column)
     for _, row in summary.iterrows():
         shown.add_row(row["model"], row["parameter"], f"{row['value']:.6g}",
-                      f"{row['standard error']:.3g}", escape(row["unit"]), f"{row['R^2']:.5f}")
+                      f"{row['standard error']:.3g}", row["unit"], f"{row['R^2']:.5f}")
     console.print(shown)
     for result in fits.values():
         for message in result.warnings:
@@ -340,7 +343,6 @@ def fit(data, model, out_dir, cohesion, unit_weight, force):
     text = fitting.soil_file_text(fits["bekker"], Path(data).name, cohesion, fits.get("wong"))
     figure = fitting.plot_fits(table, fits["bekker"])
     covariance = fitting.covariance_table(fits["bekker"])
-    out_dir.mkdir(parents=True, exist_ok=True)
     write_set({targets[0]: lambda p: Path(p).write_text(text),
                targets[1]: lambda p: figure.savefig(p, dpi=120, format="png"),
                targets[2]: lambda p: summary.to_csv(p, index=False),
@@ -416,7 +418,7 @@ def soils(soil_file):
     table = Table(title="soil parameter sets", title_justify="left")
     for label in ("name", "n\n[-]", "k_c\n[kN/m^(n+1)]", "k_phi\n[kN/m^(n+2)]", "c\n[kPa]",
                   "density\n[g/cm^3]", "multipass", "wong", "source"):
-        table.add_column(escape(label), overflow="fold")
+        table.add_column(label, overflow="fold")
     for name, soil in sets.items():
         table.add_row(
             name, f"{soil.n:g}", f"{soil.k_c / 1e3:.4g}", f"{soil.k_phi / 1e3:.6g}",
@@ -460,8 +462,8 @@ def _run_study(spec, out_dir, force, scheduler, resume, chunk_cases, command):
     targets = prepare_outputs(out_dir, module.FILES, force)
     store = check_store(out_dir / module.STORE, force=force, resume=resume)
     for marginal in study.marginals:
-        console.print(escape(f"input {marginal.text}, sampled in [{marginal.low:g}, "
-                             f"{marginal.high:g}] (SI)"), highlight=False)
+        console.print(f"input {marginal.text}, sampled in [{marginal.low:g}, "
+                      f"{marginal.high:g}] (SI)", highlight=False)
     load_fast_engine()
     with stopped_study(store), case_progress(case_count(study)) as progress:
         evaluate = engine_evaluator(study.base, store=store, scheduler=scheduler, resume=resume,
@@ -497,7 +499,7 @@ def sensitivity(spec, out_dir, force, scheduler, resume, chunk_cases):
     console.print("inputs independent (Sobol' and Morris assume it); lifted_out: indices of "
                   "its 0/1 indicator, its mean (summary.csv) the probability", highlight=False)
     for line in ranking(result):
-        console.print(escape(line), highlight=False, soft_wrap=True)
+        console.print(line, highlight=False, soft_wrap=True)
     for message in result.notes:
         say_warning(message)
     _say_written(result, targets, store)
@@ -527,7 +529,7 @@ def uq(spec, out_dir, force, scheduler, resume, chunk_cases):
         percentiles = ", ".join(f"{column} {getattr(row, column):.4g}"
                                 for column in result.statistics.columns
                                 if column.startswith("p"))
-        console.print(f"{row.output}{f' ({row.variant})' if row.variant else ''} \\[{row.unit}]: "
+        console.print(f"{row.output}{f' ({row.variant})' if row.variant else ''} [{row.unit}]: "
                       f"mean {row.mean:.4g}, sd {row.sd:.3g}, {percentiles}", highlight=False)
     for row in result.exceedance.itertuples():
         unit = "" if row.unit == "1" else f" {row.unit}"

@@ -11,6 +11,7 @@ by that tag and removed by the next run into the folder.
 
 import errno
 import os
+import re
 import shutil
 import uuid
 from pathlib import Path
@@ -19,6 +20,8 @@ from .errors import SoftfallInputError
 
 #: The tag of a temporary file: ``.<final name>.<pid>.<random>.partial``.
 PARTIAL_SUFFIX = ".partial"
+#: The name of the file that checks that a folder can be written.
+PROBE = "softfall-probe"
 #: Free space asked of an output folder's file system before any work starts [bytes].
 MIN_FREE_BYTES = 16 * 2**20
 
@@ -36,7 +39,7 @@ def _existing_ancestor(path: Path) -> Path:
 
 def _probe_writable(folder: Path, shown: Path) -> None:
     """Create and remove a file in `folder`, so that a read-only or full disk is found now."""
-    probe = folder / f".softfall-probe.{os.getpid()}.{uuid.uuid4().hex}{PARTIAL_SUFFIX}"
+    probe = folder / f".{PROBE}.{os.getpid()}.{uuid.uuid4().hex}{PARTIAL_SUFFIX}"
     try:
         probe.touch(exist_ok=False)
         probe.unlink()
@@ -58,17 +61,29 @@ def _process_alive(pid: int) -> bool:
     return True
 
 
-def remove_stale_partials(folder: Path) -> list[Path]:
-    """Remove the temporary files of runs that were killed while writing into `folder`."""
+def _temporary_pattern(name: str, tag_digits: int) -> re.Pattern:
+    """The temporary names of `name` that a writer tags with its process id and a random hex
+    tag of `tag_digits` digits (:func:`_temporary_name`, the probe's; a Linux process id has
+    at most 7 digits)."""
+    return re.compile(rf"\.{re.escape(name)}\.(\d{{1,7}})\.[0-9a-f]{{{tag_digits}}}"
+                      rf"{re.escape(PARTIAL_SUFFIX)}")
+
+
+def remove_stale_partials(folder: Path, names) -> list[Path]:
+    """Remove the temporary files of runs that were killed while writing `names` into
+    `folder` (and their probes): only names of softfall's own pattern whose process is gone."""
     removed = []
     if not folder.is_dir():
         return removed
+    patterns = [_temporary_pattern(name, 12) for name in names]
+    patterns.append(_temporary_pattern(PROBE, 32))
     for entry in folder.glob(f".*{PARTIAL_SUFFIX}"):
-        parts = entry.name.split(".")
-        pid = parts[-3] if len(parts) >= 4 else ""
-        if pid.isdigit() and not _process_alive(int(pid)):
-            entry.unlink(missing_ok=True)
-            removed.append(entry)
+        for pattern in patterns:
+            match = pattern.fullmatch(entry.name)
+            if match and not _process_alive(int(match.group(1))):
+                entry.unlink(missing_ok=True)
+                removed.append(entry)
+                break
     return removed
 
 
@@ -81,15 +96,19 @@ def prepare_outputs(out_dir, names, force: bool = False) -> list[Path]:
     of killed runs. Creates nothing. Returns the target paths.
     """
     out_dir = Path(out_dir)
-    folder = _existing_ancestor(out_dir)
-    targets = [out_dir / name for name in names]
-    for target in targets:
-        if target.is_dir():
-            raise SoftfallInputError(f"output {str(target)!r} is a folder; it must be a file name")
-    remove_stale_partials(folder)
-    existing = [target for target in targets if target.exists()]
+    try:
+        folder = _existing_ancestor(out_dir)
+        targets = [out_dir / name for name in names]
+        for target in targets:
+            if target.is_dir():
+                raise SoftfallInputError(
+                    f"output {str(target)!r} is a folder; it must be a file name")
+        remove_stale_partials(out_dir, names)
+        existing = [target for target in targets if target.exists() or target.is_symlink()]
+    except OSError as error:  # (a name too long, say)
+        raise SoftfallInputError(f"output folder {str(out_dir)!r}: {error.strerror}") from None
     if existing and not force:
-        missing = [target.name for target in targets if not target.exists()]
+        missing = [target.name for target in targets if target not in existing]
         incomplete = (f"; the set is incomplete ({', '.join(missing)} missing: an earlier run "
                       "was interrupted?)" if missing else "")
         raise SoftfallInputError(f"output {str(existing[0])!r} exists{incomplete}; refusing to "
@@ -109,11 +128,13 @@ def write_set(writers: dict) -> None:
     Every file is first written whole under a hidden temporary name beside its target, tagged
     with this process's id (a killed run's leftovers are recognisable), and flushed to disk; only
     when all are written are they renamed into place, so an interrupted run leaves none of the
-    set under its final name. `write` creates its file itself, so the file gets the mode
-    ``open()`` gives (the umask applies).
+    set under its final name. The targets' folders are created as needed. `write` creates its
+    file itself, so the file gets the mode ``open()`` gives (the umask applies).
     """
     temporaries = {Path(target): _temporary_name(Path(target)) for target in writers}
     try:
+        for target in temporaries:
+            target.parent.mkdir(parents=True, exist_ok=True)
         for target, write in writers.items():
             temporary = temporaries[Path(target)]
             write(temporary)

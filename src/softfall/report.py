@@ -218,8 +218,6 @@ def build_report(scenario_path, out_dir, *, force=False, heights=GRID_HEIGHTS,
         files[out_dir / "figures" / f"{stem}.csv"] = data.to_csv(index=False).encode()
     for name, table in tables.items():
         files[out_dir / "tables" / f"{name}.csv"] = table.to_csv(index=False).encode()
-    for path in files:
-        path.parent.mkdir(parents=True, exist_ok=True)
     write_set({path: lambda target, content=content: Path(target).write_bytes(content)
                for path, content in files.items()})  # all or nothing under the final names
     advance("written")

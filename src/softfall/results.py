@@ -262,7 +262,6 @@ class SimulationResult:
         out_dir = Path(out_dir)
         targets = dict(zip(RESULT_FILES, prepare_outputs(out_dir, RESULT_FILES, force),
                            strict=True))
-        out_dir.mkdir(parents=True, exist_ok=True)
         write_set({
             targets["falls.csv"]: lambda p: self.falls.to_csv(p, index=False),
             targets["timeseries.csv"]: lambda p: self.timeseries.to_csv(p, index=False),
@@ -300,9 +299,11 @@ class EngineRecords:
         work_soil = np.append(start[1:], soil_work[-1]) - start
         work_triangle = triangle_work(falls["force_max"], falls["sinkage_max"],
                                       falls["sinkage_touch"])
+        with np.errstate(divide="ignore", invalid="ignore"):  # (no sinkage yet: NaN)
+            work_ratio = work_soil / work_triangle
         columns = {**falls, "fall": np.asarray(falls["fall"]).astype(int),
                    "work_soil": work_soil, "work_triangle": work_triangle,
-                   "work_ratio": work_soil / work_triangle,
+                   "work_ratio": work_ratio,
                    "dwell_time": falls["dwell_end"] - falls["dwell_start"]}
         return pd.DataFrame({label: columns[name] for name, label in FALL_COLUMNS.items()})
 

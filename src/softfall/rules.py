@@ -22,6 +22,8 @@ from .errors import SoftfallInputError
 MAX_FALLS = 100_000
 #: Longest run, in shortest natural periods of the rover on the soil (at 20 steps a period).
 MAX_PERIODS = 1e5
+#: Most cases a sweep or a study may hold.
+MAX_CASES = 100_000_000
 #: Largest per-fall table a batch may allocate [bytes] (cases x max_falls x fields x 8).
 MAX_TABLE_BYTES = 4 * 2**30
 
@@ -82,11 +84,17 @@ class Rule:
         return value
 
     def check_array(self, field: str, values) -> np.ndarray:
-        """`values` as floats, or an error naming the first that breaks the rule."""
-        try:
-            values = np.asarray(values, dtype=float)
-        except (TypeError, ValueError):
-            raise SoftfallInputError(f"{field}: must hold numbers ({self.describe()})") from None
+        """`values` as floats, or an error naming the first that breaks the rule (or is not a
+        real number: text, a boolean, a complex number)."""
+        values = np.asarray(values)
+        if values.dtype.kind not in "iuf":
+            for index, value in enumerate(values.flat):
+                if isinstance(value, bool | np.bool_) or not isinstance(
+                        value, int | float | np.integer | np.floating):
+                    shown = value.item() if isinstance(value, np.generic) else value
+                    raise SoftfallInputError(f"{field}[{index}] = {shown!r}: must be a number "
+                                             f"({self.describe()})")
+        values = values.astype(float)
         bad = self.broken(values)
         if bad.any():
             index = int(np.argmax(bad))
@@ -123,8 +131,10 @@ RULES: dict[str, Rule] = {
 def check_run_length(where: str, t_end: float, shortest_period: float) -> None:
     """Refuse a run longer than :data:`MAX_PERIODS` of its shortest natural period [s]."""
     if not t_end <= MAX_PERIODS * shortest_period:
+        # (a mass of 1e-320 kg gives a period of 0)
+        periods = t_end / shortest_period if shortest_period > 0 else math.inf
         raise SoftfallInputError(
-            f"{where}: t_end = {t_end:g} s is {t_end / shortest_period:.3g} of the rover's "
+            f"{where}: t_end = {t_end:g} s is {periods:.3g} of the rover's "
             f"shortest natural period ({shortest_period:.3g} s, wheel on the soil or "
             f"suspension); at most {MAX_PERIODS:g} periods ({MAX_PERIODS * shortest_period:.3g}"
             " s) can run in reasonable time: lower t_end, or make the rover less stiff or the "

@@ -46,8 +46,9 @@ import numpy as np
 import pandas as pd
 
 from . import fast
-from .batch import available_cores, batch_dataset, case_matrix, run_rows
+from .batch import available_cores, batch_dataset, case_matrix, case_table, run_rows
 from .errors import SoftfallInputError
+from .rules import RULES
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -120,12 +121,16 @@ def check_store(store: str | os.PathLike, *, force: bool = False, resume: bool =
     """Check, before any work, that a study may write `store`: a new store, or (with `resume`)
     an existing study's store, or (with `force`) one to replace. Returns its path."""
     store = Path(store)
-    if store.exists() and not store.is_dir():
+    try:
+        exists = store.exists()
+    except OSError as error:  # (a name too long, say)
+        raise SoftfallInputError(f"store {str(store)!r}: {error.strerror}") from None
+    if exists and not store.is_dir():
         raise SoftfallInputError(f"store {str(store)!r} is a file, not a Zarr store (folder)")
-    if store.exists() and not resume and not force:
+    if exists and not resume and not force:
         raise SoftfallInputError(f"store {str(store)!r} exists; refusing to overwrite (use "
                                  "--resume to continue it, or --force to start over)")
-    if store.exists() and not (store / ".zgroup").exists():
+    if exists and not (store / ".zgroup").exists():
         raise SoftfallInputError(f"store {str(store)!r} is a folder but not a Zarr store; "
                                  "refusing to touch it")
     return store
@@ -422,10 +427,10 @@ def run_study(base: Scenario, cases: pd.DataFrame, *, scheduler: str = "threads"
     import xarray as xr
 
     parsed = parse_scheduler(scheduler)
-    cases = pd.DataFrame(cases).reset_index(drop=True)
+    cases = case_table(cases)
     rows = case_matrix(base, cases)
-    if chunk_cases is not None and (isinstance(chunk_cases, bool) or int(chunk_cases) < 1):
-        raise SoftfallInputError(f"chunk_cases = {chunk_cases!r}: must be a whole number >= 1")
+    if chunk_cases is not None:
+        chunk_cases = RULES["count"].check("chunk_cases", chunk_cases)
     study = _Study(rows, cases, int(chunk_cases or chunk_size_of(len(rows))),
                    int(rows[:, fast.P["max_falls"]].max(initial=1)), reduce)
     results = {}
@@ -467,7 +472,7 @@ def run_study(base: Scenario, cases: pd.DataFrame, *, scheduler: str = "threads"
 def chunk_option(function):
     """The ``--chunk-cases`` option of a command that runs a study."""
     return click.option(
-        "--chunk-cases", type=click.IntRange(min=1), default=None,
+        "--chunk-cases", type=click.IntRange(1, RULES["count"].high), default=None,
         help=f"Cases in one task and one chunk of the store [default: up to {CHUNK_CASES:,}; "
              f"fewer for a small study, so that it is cut in {MIN_CHUNKS} chunks at least]. "
              "A resumed study keeps its store's.")(function)

@@ -103,7 +103,7 @@ class Scenario:
 
 
 def _choice(where: str, value, allowed) -> str:
-    if value not in allowed:
+    if not isinstance(value, str) or value not in allowed:
         close = difflib.get_close_matches(str(value), list(allowed), n=1)
         hint = f" (did you mean {close[0]!r}?)" if close else ""
         raise SoftfallInputError(
@@ -188,7 +188,7 @@ def _section(data: dict, name: str, quantities: dict, extra=()) -> tuple[dict, d
     table = data.get(name, {})
     if not isinstance(table, dict):
         raise SoftfallInputError(f"[{name}]: must be a table, got {table!r}")
-    unknown_fields(table, set(quantities) | set(extra), f"[{name}]")
+    unknown_fields(table, set(quantities) | set(extra), f"[{name}]", plain=set(extra))
     values = read_quantities(table, quantities, name)
     return values, table
 
@@ -241,7 +241,8 @@ def scenario_from_dict(data: dict, base_dir: str | os.PathLike = ".",
                        name: str = "scenario") -> Scenario:
     """Build a checked :class:`Scenario` from the tables of a scenario TOML file."""
     base_dir = Path(base_dir)
-    unknown_fields(data, set(_SECTIONS), "scenario")
+    unknown_fields(data, set(_SECTIONS), "scenario", plain=set(_SECTIONS))
+    _text(data, "description", "scenario", "")  # (a note for the reader, checked as text)
     rover, _ = _section(data, "rover", _ROVER)
     _require(rover, "[rover]", _ROVER)
     wheel, _ = _section(data, "wheel", _WHEEL)

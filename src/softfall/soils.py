@@ -24,6 +24,8 @@ SOIL_QUANTITIES = {name: (kind, name) for name, kind in {
     "wong_kuA": "k_uA",
 }.items()}
 SOIL_TEXT_FIELDS = {"description", "notes", "source", "moduli"}
+#: The text fields a scenario's [soil] may change in a named set.
+OVERRIDE_TEXT_FIELDS = {"description", "notes"}
 
 
 @dataclass(frozen=True)
@@ -77,7 +79,8 @@ def soil_from_table(name: str, table: dict, source: str = "", where: str = "") -
     where = where or f"soil {name!r}"
     if not isinstance(table, dict):
         raise SoftfallInputError(f"{where}: must be a table of fields, got {table!r}")
-    unknown_fields(table, set(SOIL_QUANTITIES) | SOIL_TEXT_FIELDS, where)
+    unknown_fields(table, set(SOIL_QUANTITIES) | SOIL_TEXT_FIELDS, where,
+                   plain=SOIL_TEXT_FIELDS)
     values = read_quantities(table, SOIL_QUANTITIES, where)
     text = {key: table[key] for key in SOIL_TEXT_FIELDS if key in table}
     for key, value in text.items():
@@ -150,8 +153,12 @@ def get_soil(name: str) -> Soil:
 def with_overrides(soil: Soil, table: dict, where: str) -> Soil:
     """`soil` with the ``"name [unit]"`` fields of `table` replacing its own; a soil whose
     moduli come from the density law gets them again at its new density and n (Eqs. 13-14)."""
-    unknown_fields(table, set(SOIL_QUANTITIES) | {"description", "notes"}, where)
+    unknown_fields(table, set(SOIL_QUANTITIES) | OVERRIDE_TEXT_FIELDS, where,
+                   plain=OVERRIDE_TEXT_FIELDS)
     values = read_quantities(table, SOIL_QUANTITIES, where)
+    for key in OVERRIDE_TEXT_FIELDS & table.keys():
+        if not isinstance(table[key], str):
+            raise SoftfallInputError(f"{where}.{key} = {table[key]!r}: must be a string")
     if soil.moduli == "density-law":
         if "k_c" in values or "k_phi" in values:
             raise SoftfallInputError(f"{where}: soil {soil.name!r} takes k_c and k_phi from the "
@@ -159,4 +166,4 @@ def with_overrides(soil: Soil, table: dict, where: str) -> Soil:
         values["k_c"], values["k_phi"] = (float(v) for v in density_law_moduli(
             values.get("density", soil.density), values.get("n", soil.n)))
     return replace(soil, **values,
-                   **{k: table[k] for k in ("description", "notes") if k in table})
+                   **{k: table[k] for k in OVERRIDE_TEXT_FIELDS if k in table})

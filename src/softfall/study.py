@@ -47,7 +47,7 @@ from scipy import stats
 from .batch import CHOICES, INPUTS, NUMERIC
 from .errors import SoftfallInputError
 from .fit import COVARIANCE_FILE
-from .rules import FINITE, POSITIVE, RULES, Rule
+from .rules import FINITE, MAX_CASES, POSITIVE, RULES, Rule
 from .scenario import Scenario, spec_base
 from .units import UNITS, read_text, read_toml, split_key, to_si
 
@@ -62,6 +62,8 @@ DISTRIBUTIONS = {
 }
 OPTIONAL_BOUNDS = ("low", "high")
 PARAMETER_RULES = {"sd": POSITIVE, "sigma": POSITIVE, "median": POSITIVE}
+#: A range [low, high] holding less of its distribution's mass than this is refused.
+MIN_MASS_INSIDE = 1e-9
 #: A distribution with more of its mass than this outside its input's range is refused.
 OUTSIDE_LIMIT = 1e-3
 #: The inputs a study may vary (whole-number ``max_falls`` cannot take a continuous law).
@@ -162,6 +164,10 @@ def _bounds(where: str, name: str, given: dict, distribution, si_unit: str,
     low, high = given.get("low", rule.low), given.get("high", rule.high)
     if low >= high:
         raise SoftfallInputError(f"{where}: low = {low:g} is not below high = {high:g}")
+    if not distribution.cdf(high) - distribution.cdf(low) > MIN_MASS_INSIDE:
+        raise SoftfallInputError(f"{where}: the distribution has almost none of its mass "
+                                 f"(below {MIN_MASS_INSIDE:g}) in [{low:g}, {high:g}]; it "
+                                 "would sample one value")
     outside = distribution.cdf(rule.low) + distribution.sf(rule.high)
     if not (set(OPTIONAL_BOUNDS) & set(given)) and outside > OUTSIDE_LIMIT:
         raise SoftfallInputError(
@@ -196,7 +202,7 @@ def read_marginal(key: str, spec) -> Marginal:
         raise SoftfallInputError(f"{where} = {spec!r}: must be a table with a distribution "
                                  f"({', '.join(DISTRIBUTIONS)}) and its parameters")
     kind = spec.get("distribution")
-    if kind not in DISTRIBUTIONS:
+    if not isinstance(kind, str) or kind not in DISTRIBUTIONS:
         raise SoftfallInputError(f"{where}.distribution = {kind!r}: must be one of "
                                  f"{', '.join(DISTRIBUTIONS)}")
     needed = DISTRIBUTIONS[kind]
@@ -239,7 +245,7 @@ def read_correlation(spec, names: list[str]) -> np.ndarray:
     if not isinstance(spec, list):
         raise SoftfallInputError(f"correlation = {spec!r}: must be a list of [input, input, "
                                  "coefficient]")
-    matrix = np.eye(len(names))
+    matrix, pairs = np.eye(len(names)), []
     for index, pair in enumerate(spec):
         where = f"correlation[{index}]"
         if not (isinstance(pair, list) and len(pair) == 3):
@@ -251,6 +257,10 @@ def read_correlation(spec, names: list[str]) -> np.ndarray:
                                          f"({', '.join(names)})")
         if first == second:
             raise SoftfallInputError(f"{where}: an input cannot be correlated with itself")
+        if {first, second} in pairs:
+            raise SoftfallInputError(f"{where}: {first!r} and {second!r} are correlated "
+                                     "twice; give each pair once")
+        pairs.append({first, second})
         rho = Rule(-1.0, 1.0, low_open=True, high_open=True).check(f"{where}[2]", rho)
         matrix[names.index(first), names.index(second)] = rho
         matrix[names.index(second), names.index(first)] = rho
@@ -367,6 +377,10 @@ def read_study(path: str | os.PathLike, command: str) -> Study:
                                  "be true or false")
     variants = _variants(spec["variants"]) if "variants" in spec else {}
     study = Study(base, marginals, method, samples, seed, correlation, variants, options)
+    count = case_count(study)
+    if count > MAX_CASES:
+        raise SoftfallInputError(f"{where}: {count:.3g} cases; at most {MAX_CASES:.3g}: fewer "
+                                 "samples, inputs or variants")
     if command == "uq":
         from .uq import check_uq_options
 

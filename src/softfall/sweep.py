@@ -24,7 +24,7 @@ from . import fast
 from .batch import CHOICES, INPUTS, NUMERIC, case_matrix, input_attrs
 from .errors import SoftfallInputError
 from .outputs import prepare_outputs, write_set
-from .rules import FINITE, NONNEGATIVE, RULES, Rule, check_table_size
+from .rules import FINITE, MAX_CASES, NONNEGATIVE, RULES, Rule, check_table_size
 from .scaleout import check_store
 from .scenario import Scenario, spec_base
 from .units import read_text, read_toml
@@ -37,8 +37,6 @@ if TYPE_CHECKING:
 DISTRIBUTIONS = {"uniform": {"low": FINITE, "high": FINITE},
                  "normal": {"mean": FINITE, "sd": NONNEGATIVE},
                  "lognormal": {"mean": FINITE, "sigma": NONNEGATIVE}}
-#: Most cases a sweep may hold.
-MAX_CASES = 100_000_000
 WHOLE = Rule(1, MAX_CASES, whole=True)
 
 
@@ -54,8 +52,14 @@ def _grid_values(name, where, spec):
         if not isinstance(values, list) or not values:
             raise SoftfallInputError(f"{where}.values = {values!r}: must be a non-empty list")
         if name in CHOICES:
+            for i, value in enumerate(values):
+                if not isinstance(value, str) or value not in CHOICES[name]:
+                    raise SoftfallInputError(f"{where}.values[{i}] = {value!r}: must be one of "
+                                             f"{', '.join(CHOICES[name])}")
             return values
         return [_number(f"{where}.values[{i}]", v, RULES[name]) for i, v in enumerate(values)]
+    if name in CHOICES:
+        raise SoftfallInputError(f"{where}: a choice takes values = [...], not start/stop/num")
     for key in ("start", "stop", "num"):
         if key not in spec:
             raise SoftfallInputError(f"{where}: start, stop and num are needed ({key} missing)")
@@ -75,11 +79,14 @@ def _axis(name, spec):
         raise SoftfallInputError(f"{where} = {spec!r}: must be a table (values, start/stop/num "
                                  "or distribution)")
     if "values" in spec or "start" in spec:
+        form = {"values"} if "values" in spec else {"start", "stop", "num"}
+        _known_keys(where, spec, form)
         return "grid", _grid_values(name, where, spec)
     kind = spec.get("distribution")
-    if kind not in DISTRIBUTIONS or name in CHOICES:
+    if not isinstance(kind, str) or kind not in DISTRIBUTIONS or name in CHOICES:
         raise SoftfallInputError(f"{where}.distribution = {kind!r}: must be one of "
                                  f"{', '.join(DISTRIBUTIONS)} (or give values, start/stop/num)")
+    _known_keys(where, spec, {"distribution", *DISTRIBUTIONS[kind]})
     parameters = []
     for key, rule in DISTRIBUTIONS[kind].items():
         if key not in spec:
@@ -88,7 +95,18 @@ def _axis(name, spec):
     if kind == "uniform" and parameters[0] > parameters[1]:
         raise SoftfallInputError(f"{where}: low = {parameters[0]:g} is above high = "
                                  f"{parameters[1]:g}")
+    if kind == "uniform" and not math.isfinite(parameters[1] - parameters[0]):
+        raise SoftfallInputError(f"{where}: high - low = {parameters[1]:g} - {parameters[0]:g} "
+                                 "must be a finite number")
     return "random", (kind, tuple(parameters))
+
+
+def _known_keys(where, spec, allowed):
+    """Refuse a key of an axis's table that its form (`allowed`) does not take."""
+    for key in spec:
+        if key not in allowed:
+            raise SoftfallInputError(f"{where}: unknown field {key!r} here; this axis takes "
+                                     f"{', '.join(sorted(allowed))}")
 
 
 def _table(spec, key, default):
@@ -303,8 +321,9 @@ def plan_sweep(path: str | os.PathLike, out_dir: str | os.PathLike, force: bool 
     sweep = read_sweep(path)
     rows = case_matrix(sweep.base, sweep.cases, where="sweep case")
     names = ["sweep.nc"] + (["heatmap.png"] if sweep.plot is not None else [])
-    targets = prepare_outputs(out_dir, names, force or resume)
     store = check_store(Path(out_dir) / STORE_NAME, force=force, resume=resume)
+    # a resumed sweep rewrites its own set; with no store to resume, it is a new sweep
+    targets = prepare_outputs(out_dir, names, force or (resume and store.exists()))
     return SweepPlan(sweep, rows, targets, store, resume, force)
 
 
@@ -331,6 +350,5 @@ def run_sweep(plan: SweepPlan, progress: Callable[[int], object] | None = None,
     if plan.sweep.plot is not None:
         figure = heatmap(dataset, *plan.sweep.plot)
         writers[plan.targets[1]] = lambda p: figure.savefig(p, dpi=120, format="png")
-    plan.targets[0].parent.mkdir(parents=True, exist_ok=True)
     write_set(writers)
     return dataset

@@ -60,12 +60,12 @@ UNITS: dict[str, dict[str, float]] = {
     "k_uA": {"N/m^4": 1.0, "kN/m^4": 1e3},
 }
 
-_KEY = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?:\[(.*)\])?\s*$")
+_KEY = re.compile(r"[ \t]*([A-Za-z_][A-Za-z0-9_]*)[ \t]*(?:\[([^\]\n]*)\])?[ \t]*")
 
 
 def split_key(key: str) -> tuple[str, str | None]:
     """Split ``"radius [m]"`` into ``("radius", "m")``; a key without brackets has unit None."""
-    match = _KEY.match(key)
+    match = _KEY.fullmatch(key)
     if not match:
         raise SoftfallInputError(f"field {key!r}: not of the form 'name [unit]'")
     return match.group(1), (match.group(2).strip() if match.group(2) is not None else None)
@@ -110,12 +110,15 @@ def read_quantities(table: dict, schema: dict[str, tuple[str, str]], where: str)
     return values
 
 
-def unknown_fields(table: dict, known: set[str], where: str) -> None:
-    """Raise naming the first key of `table` whose name is not in `known`, with the closest one."""
+def unknown_fields(table: dict, known: set[str], where: str, plain=frozenset()) -> None:
+    """Raise naming the first key of `table` whose name is not in `known`, with the closest one,
+    or that gives a unit to a field of `plain` (a text, choice or count, read by its name)."""
     import difflib
 
     for key in table:
         name = split_key(key)[0]
+        if name in plain and key != name:
+            raise SoftfallInputError(f"{where}: field {key!r} takes no unit; write it as {name}")
         if name not in known:
             close = difflib.get_close_matches(name, sorted(known), n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
