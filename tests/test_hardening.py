@@ -22,7 +22,7 @@ from softfall import fast
 from softfall.batch import NUMERIC
 from softfall.cli import main
 from softfall.errors import SoftfallInputError
-from softfall.outputs import write_set
+from softfall.outputs import InterruptedAfterWriting, write_set
 
 from helpers import EXAMPLES
 
@@ -208,8 +208,48 @@ def test_an_interrupted_set_leaves_no_file_under_its_final_name(tmp_path):
         raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        write_set({tmp_path / "a.csv": lambda p: p.write_text("a"), tmp_path / "b.nc": second})
-    assert list(tmp_path.iterdir()) == []
+        write_set({tmp_path / "a.csv": lambda p: p.write_text("a"),
+                   tmp_path / "new" / "sub" / "b.nc": second})
+    assert list(tmp_path.iterdir()) == []  # (nor the folders made for it)
+
+
+def test_a_ctrl_c_as_a_set_is_put_in_place_is_held_until_the_set_is_whole(tmp_path, monkeypatch):
+    """The Ctrl-C comes after the first of the set's renames (os.replace, which still renames,
+    sends it): the rest are renamed before it is raised, and the command says so."""
+    rename = os.replace
+
+    def rename_then_ctrl_c(source, target):
+        rename(source, target)
+        signal.raise_signal(signal.SIGINT)
+
+    monkeypatch.setattr(os, "replace", rename_then_ctrl_c)
+    with pytest.raises(InterruptedAfterWriting):
+        write_set({tmp_path / name: lambda p, name=name: p.write_text(name)
+                   for name in ("a.csv", "b.csv", "c.nc")})
+    assert sorted(os.listdir(tmp_path)) == ["a.csv", "b.csv", "c.nc"]
+    done = CliRunner().invoke(main, ["run", str(EXAMPLES / "paper.toml"), "--out",
+                                     str(tmp_path / "out")])
+    assert done.exit_code == 130 and done.stderr.splitlines()[-1] == (
+        "interrupted: stopped; its outputs had been written whole (the Ctrl-C came as they "
+        "were put in place)"), done.output
+    assert sorted(os.listdir(tmp_path / "out")) == ["energy.csv", "falls.csv", "result.nc",
+                                                    "timeseries.csv"]
+
+
+def test_a_ctrl_c_while_the_command_exits_is_ignored(tmp_path):
+    """Its work is done: no traceback from an exit handler, status 0 (an exit handler sends
+    the Ctrl-C, as Python runs them when the command has ended)."""
+    (tmp_path / "s.toml").write_text((EXAMPLES / "paper.toml").read_text().replace(
+        'soil_change = "density-law"', 'soil_change = "none"'))  # (no warnings on stderr)
+    code = ("import atexit, os, signal, sys; from softfall.cli import softfall_command; "
+            "atexit.register(lambda: os.kill(os.getpid(), signal.SIGINT)); "
+            f"sys.argv = ['softfall', 'run', {str(tmp_path / 's.toml')!r}, '--out', "
+            f"{str(tmp_path / 'out')!r}]; softfall_command()")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120, preexec_fn=lambda: signal.signal(signal.SIGINT,
+                                                                        signal.SIG_DFL))
+    assert done.returncode == 0 and done.stderr == "", (done.returncode, done.stderr)
+    assert (tmp_path / "out" / "falls.csv").exists()
 
 
 def test_temporary_files_of_a_killed_run_are_cleaned_by_the_next_run(tmp_path):

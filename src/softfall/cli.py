@@ -9,6 +9,7 @@ import contextlib
 import functools
 import importlib
 import math
+import signal
 import sys
 import warnings
 from pathlib import Path
@@ -26,7 +27,7 @@ from .errors import (
     SoftfallInputError,
     UnloadingLineWarning,
 )
-from .outputs import prepare_outputs, write_set
+from .outputs import InterruptedAfterWriting, prepare_outputs, write_set
 from .rules import RULES
 from .scaleout import chunk_option, scheduler_option
 
@@ -101,15 +102,17 @@ def clean_errors(command):
         except SoftfallInputError as error:
             say_error(str(error))
             sys.exit(2)
-        except KeyboardInterrupt:
-            say_interrupted()
+        except KeyboardInterrupt as interrupt:
+            say_interrupted(after_writing=isinstance(interrupt, InterruptedAfterWriting))
             sys.exit(130)
 
     return wrapper
 
 
-def say_interrupted() -> None:
-    errors.print("[yellow]interrupted:[/] stopped; no output was written", highlight=False)
+def say_interrupted(after_writing: bool = False) -> None:
+    done = ("its outputs had been written whole (the Ctrl-C came as they were put in place)"
+            if after_writing else "no output was written")
+    errors.print(f"[yellow]interrupted:[/] stopped; {done}", highlight=False, soft_wrap=True)
 
 
 @contextlib.contextmanager
@@ -153,8 +156,8 @@ class OneLineGroup(click.Group):
         except click.ClickException as error:
             say_error(error.format_message())
             sys.exit(error.exit_code)
-        except (KeyboardInterrupt, click.exceptions.Abort):
-            say_interrupted()
+        except (KeyboardInterrupt, click.exceptions.Abort) as interrupt:
+            say_interrupted(after_writing=isinstance(interrupt, InterruptedAfterWriting))
             sys.exit(130)
         sys.exit(code or 0)
 
@@ -166,6 +169,16 @@ def main():
 
     Run 'softfall COMMAND --help' for a command's options.
     """
+
+
+def softfall_command() -> None:
+    """The ``softfall`` command (its console script, ``python -m softfall``): :func:`main`.
+    Once that has ended, a Ctrl-C while the interpreter exits (up to a second) is ignored: the
+    work is done, and Python would die of it silently, or print it from an exit handler."""
+    try:
+        main()
+    finally:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def load_fast_engine() -> None:

@@ -9,11 +9,15 @@ into place once all are complete. Temporary files that a killed run left behind 
 by that tag and removed by the next run into the folder.
 """
 
+import contextlib
 import errno
 import os
 import re
 import shutil
+import signal
+import threading
 import uuid
+from collections.abc import Iterator
 from pathlib import Path
 
 from .errors import SoftfallInputError
@@ -122,26 +126,56 @@ def _temporary_name(target: Path) -> Path:
         f".{target.name}.{os.getpid()}.{uuid.uuid4().hex[:12]}{PARTIAL_SUFFIX}")
 
 
+@contextlib.contextmanager
+def interrupts_held() -> Iterator[None]:
+    """Hold a Ctrl-C (SIGINT) that comes during the block until its end, where it is raised
+    (KeyboardInterrupt): a write (a store's chunk, a set's renames) is never cut halfway by
+    it. (Only in the main thread, where Python handles signals.)"""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught = []
+    previous = signal.signal(signal.SIGINT, lambda number, frame: caught.append(frame))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if caught and callable(previous):
+        previous(signal.SIGINT, caught[0])
+
+
+class InterruptedAfterWriting(KeyboardInterrupt):
+    """A Ctrl-C that came while a set's files were renamed into place: held until the set was
+    whole, then raised (so the set is there, and the command stops)."""
+
+
 def write_set(writers: dict) -> None:
     """Write a set of files: ``{target path: write}``, each ``write(temporary_path)``.
 
     Every file is first written whole under a hidden temporary name beside its target, tagged
     with this process's id (a killed run's leftovers are recognisable), and flushed to disk; only
     when all are written are they renamed into place, so an interrupted run leaves none of the
-    set under its final name. The targets' folders are created as needed. `write` creates its
-    file itself, so the file gets the mode ``open()`` gives (the umask applies).
+    set under its final name; a Ctrl-C while they are renamed is held until all are, and then
+    raised as :class:`InterruptedAfterWriting`. The targets' folders are made as needed (and
+    removed again, if empty, when the set is not written). `write` creates its file itself, so
+    the file gets the mode ``open()`` gives (the umask applies).
     """
     temporaries = {Path(target): _temporary_name(Path(target)) for target in writers}
+    made, renamed = _folders_made_for(temporaries), False
     try:
-        for target in temporaries:
-            target.parent.mkdir(parents=True, exist_ok=True)
         for target, write in writers.items():
             temporary = temporaries[Path(target)]
             write(temporary)
             with open(temporary, "rb") as handle:
                 os.fsync(handle.fileno())
-        for target, temporary in temporaries.items():
-            os.replace(temporary, target)
+        with interrupts_held():  # (all renamed, or none)
+            for target, temporary in temporaries.items():
+                os.replace(temporary, target)
+            renamed = True
+    except KeyboardInterrupt:
+        if renamed:
+            raise InterruptedAfterWriting from None
+        raise
     except OSError as error:
         if error.errno == errno.ENOSPC:
             raise SoftfallInputError("output: no space left on the disk") from None
@@ -149,6 +183,20 @@ def write_set(writers: dict) -> None:
     finally:
         for temporary in temporaries.values():
             temporary.unlink(missing_ok=True)
+        for folder in made if not renamed else ():  # (no empty folder of a set not written)
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+
+
+def _folders_made_for(paths) -> list[Path]:
+    """Make the folders that `paths` go into; returns those made, deepest first."""
+    made = []
+    for folder in sorted({path.parent for path in paths}, key=lambda p: len(p.parts)):
+        for candidate in (*reversed(folder.parents), folder):
+            if not candidate.exists():
+                candidate.mkdir()
+                made.append(candidate)
+    return made[::-1]
 
 
 def write_atomically(target: Path, write) -> None:

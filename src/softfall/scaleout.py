@@ -48,6 +48,7 @@ import pandas as pd
 from . import fast
 from .batch import available_cores, batch_dataset, case_matrix, case_table, run_rows
 from .errors import SoftfallInputError
+from .outputs import interrupts_held
 from .rules import RULES
 
 if TYPE_CHECKING:
@@ -237,24 +238,6 @@ def _create_store(store: Path, study: _Study, sample: xr.Dataset) -> None:
     encoding[RECORD] = {"chunks": (1,)}
     template.to_zarr(store, mode="w-", compute=False, encoding=encoding, consolidated=True,
                      zarr_format=2)
-
-
-@contextlib.contextmanager
-def interrupts_held() -> Iterator[None]:
-    """Hold a Ctrl-C (SIGINT) that comes during the block until its end, where it is raised
-    (KeyboardInterrupt): a write to the store is never cut halfway by it. (Only in the main
-    thread, where Python handles signals.)"""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    caught = []
-    previous = signal.signal(signal.SIGINT, lambda number, frame: caught.append(frame))
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
-    if caught and callable(previous):
-        previous(signal.SIGINT, caught[0])
 
 
 @contextlib.contextmanager

@@ -23,7 +23,7 @@ import pandas as pd
 from . import fast
 from .batch import CHOICES, INPUTS, NUMERIC, case_matrix, input_attrs
 from .errors import SoftfallInputError
-from .outputs import prepare_outputs, write_set
+from .outputs import interrupts_held, prepare_outputs, write_set
 from .rules import FINITE, MAX_CASES, NONNEGATIVE, RULES, Rule, check_table_size
 from .scaleout import check_store
 from .scenario import Scenario, spec_base
@@ -334,7 +334,7 @@ def run_sweep(plan: SweepPlan, progress: Callable[[int], object] | None = None,
     (NetCDF, see :func:`grid_dataset`) and, with a plot, ``heatmap.png``, as one set
     (:func:`softfall.outputs.write_set`). Returns the dataset. `progress`, if given, is called
     with the number of cases done."""
-    from .scaleout import interrupts_held, run_study
+    from .scaleout import run_study
 
     flat = run_study(plan.sweep.base, plan.cases, scheduler=scheduler, store=plan.store,
                      resume=plan.resume, overwrite=plan.force, chunk_cases=chunk_cases,
