@@ -386,6 +386,19 @@ CASES = {
     "newline in a key": (run_with(scenario(('"sprung_mass [kg]" = 40.0',
                                             '"sprung_mass [kg]\\n" = 40.0'))),
                          "field 'sprung_mass [kg]\\n': not of the form 'name [unit]'"),
+    "damping 1e300": (run_with(scenario(('"suspension_damping [N s/m]" = 100.0',
+                                         '"suspension_damping [N s/m]" = 1e300'))),
+                      "rover: suspension_damping = 1e+300 N s/m relaxes the suspension in "
+                      "mu/c = 4.44e-300 s"),
+    "damping past the step limit": (run_with(scenario(('"suspension_damping [N s/m]" = 100.0',
+                                                       '"suspension_damping [N s/m]" = 1.8e8'))),
+                                    "would take more than 2e+07 steps"),
+    "mass 1e308 overflows": (run_with(scenario(('"sprung_mass [kg]" = 40.0',
+                                                '"sprung_mass [kg]" = 1e308'))),
+                             "the state overflowed floating point"),
+    "gravity 1e300 overflows": (run_with(scenario(('body = "earth"',
+                                                   '"gravity [m/s^2]" = 1e300'))),
+                                "the state overflowed floating point"),
     "out name too long": (run_with(PAPER, "--out", "{tmp}/" + "a" * 300),
                           "File name too long"),
     "sweep choice as a range": (sweep_with('scenario = "paper.toml"\n[axes]\nforce_law = '
@@ -560,3 +573,16 @@ def test_names_and_paths_with_brackets_are_shown_as_written(tmp_path):
     done = CliRunner().invoke(main, ["soils", "--file", str(tmp_path / "soils.toml")])
     assert done.exit_code == 0, (done.output, done.exception)
     assert "[/x]" in done.stdout and "[/src]" in done.stdout
+
+
+def test_the_damper_limit_is_the_step_budget_at_the_largest_stable_step():
+    """By hand for the paper's rover: mu = 40 x 5 / 45 = 4.444 kg; a run to 3 s within 2e7
+    steps of at most 6 mu/c each allows c up to 2e7 x 6 x 4.444 / 3 = 1.778e8 N s/m."""
+    from softfall.errors import SoftfallInputError
+    from softfall.rules import check_damper_steps
+
+    mu = 40.0 * 5.0 / 45.0
+    check_damper_steps("rover", 3.0, mu, 1.77e8)
+    check_damper_steps("rover", 3.0, mu, 0.0)
+    with pytest.raises(SoftfallInputError, match=r"mu/c = 2\.4\de-08 s"):
+        check_damper_steps("rover", 3.0, mu, 1.79e8)

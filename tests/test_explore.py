@@ -58,6 +58,53 @@ def test_explore_refuses_a_bad_scenario_in_one_line(tmp_path):
     assert "Traceback" not in run.stderr
 
 
+def explore(*options):
+    """``softfall explore`` of the paper scenario, no browser, with `options`: the finished
+    process (stdout and stderr as text)."""
+    return subprocess.run([sys.executable, "-m", "softfall", "explore",
+                           str(EXAMPLES / "paper.toml"), "--no-browser", *options],
+                          capture_output=True, text=True, timeout=STARTUP)
+
+
+def refused_in_one_line(run, expected):
+    assert run.returncode == 2, run.stderr
+    assert run.stderr.strip().splitlines() == [f"error: {expected}"], run.stderr
+
+
+@pytest.mark.parametrize("options, refusal", [
+    (["--port", "-1"], "--port -1: must be in 0-65535 (0: any free port)"),
+    (["--port", "70000"], "--port 70000: must be in 0-65535 (0: any free port)"),
+    (["--address", "999.1.1.1"], "--address '999.1.1.1': not an IP address, nor a host name "
+                                 "this machine can resolve"),
+    (["--allow-origin", "not a host"], "--allow-origin 'not a host': must be HOST or HOST:PORT, "
+                                       "a host name or IPv4 address (any part may be *) and a "
+                                       "port in 0-65535 (or *)"),
+], ids=["port negative", "port too high", "address unknown", "origin not a host"])
+def test_explore_refuses_bad_options_in_one_line(options, refusal):
+    refused_in_one_line(explore(*options), refusal)
+
+
+def test_explore_says_when_its_port_is_taken():
+    with socket.create_server(("127.0.0.1", 0)) as taken:
+        port = taken.getsockname()[1]
+        refused_in_one_line(explore("--port", str(port)), f"--port {port}: already in use on "
+                            "127.0.0.1; choose another port, or 0 for any free one")
+
+
+def test_explore_on_port_0_serves_on_a_free_port_and_names_it():
+    with subprocess.Popen([sys.executable, "-m", "softfall", "explore", "--port", "0",
+                           "--no-browser"], stdout=subprocess.PIPE, text=True) as process:
+        try:
+            url = re.search(r"http://127\.0\.0\.1:(\d+)/", process.stdout.readline())
+            assert url and url[1] != "0"
+            deadline = time.monotonic() + STARTUP
+            while not _answers(url[0]):
+                assert process.poll() is None and time.monotonic() < deadline
+                time.sleep(0.5)
+        finally:
+            process.terminate()
+
+
 # --- the browser -----------------------------------------------------------------------------
 
 

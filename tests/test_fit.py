@@ -20,6 +20,7 @@ from softfall.fit import (
     read_plate_tests,
     synthetic_plate_tests,
 )
+from softfall.soils import load_soil_file
 
 from helpers import EXAMPLES
 
@@ -242,3 +243,91 @@ def test_fit_all_without_cohesion_skips_reece_and_says_so(tmp_path):
     assert result.exit_code == 0, result.output
     assert "Reece's form skipped" in result.output
     assert "wong_k0" in (tmp_path / "fit" / "soil.toml").read_text()
+
+
+# --- data at the edges: refused in one line, or fitted into a soil file softfall reads --------
+
+
+def fit_file(path, *options):
+    """`softfall fit` on the CSV `path`, its outputs beside it in fit-out."""
+    return CliRunner().invoke(main, ["fit", str(path), "--out", str(path.parent / "fit-out"),
+                                     *options])
+
+
+def refused_in_one_line(result, expected):
+    assert result.exit_code == 2, (result.output, result.exception)
+    assert result.stderr.strip().splitlines() == [result.stderr.strip()], result.stderr
+    assert expected in result.stderr, result.stderr
+
+
+Z = (0.001, 0.002, 0.003)
+EDGE_READINGS = {  # name: (size [m], sinkage [m], pressure [Pa]) readings, refusal or None
+    "pressures near float's largest": (
+        [(0.05, 0.001, 1e308), (0.05, 0.002, 1.5e308), (0.2, 0.001, 1e308),
+         (0.2, 0.002, 1.7e308)], "column 'pressure [Pa]'[0] = 1e+308: must be in [0, 1e+09]"),
+    "flat pressure": ([(b, z, 3e4) for b in (0.05, 0.2) for z in Z],
+                      "pressure is the same at every loading sinkage of each plate"),
+    "pressure falling with sinkage": ([(b, z, 10 / z) for b in (0.05, 0.2) for z in Z],
+                                      "Bekker's n fitted to these readings is -1; a soil set's "
+                                      "n must be in (0, 4]"),
+    "pressure rising as z^6": ([(b, z, 1e20 * z**6) for b in (0.05, 0.2) for z in Z],
+                               "Bekker's n fitted to these readings is 6"),
+    "tiny pressures": ([(b, z, 1e-300 * b * (1 + 1e3 * z)) for b in (0.05, 0.2) for z in Z],
+                       "too large or too small for floating point"),
+    "tiny sinkages": ([(b, 1e-300 * z, 1e4 * (1 + 1e3 * z)) for b in (0.05, 0.2) for z in Z],
+                      "too large or too small for floating point"),
+    "plates alike, no noise": ([(b, z, 1e6 * z**0.8) for b in (0.05, 0.2) for z in Z], None),
+    "two readings a plate, no noise": ([(b, z, 1e4 / b * (1e3 * z)**0.8) for b in (0.05, 0.2)
+                                        for z in Z[:2]], None),
+}
+
+
+@pytest.mark.parametrize("name", EDGE_READINGS)
+def test_edge_readings_are_refused_in_one_line_or_give_a_soil_file_softfall_reads(tmp_path,
+                                                                                  name):
+    # (pytest turns a warning into an error: no RuntimeWarning may leak on the way)
+    rows, refusal = EDGE_READINGS[name]
+    path = tmp_path / "data.csv"
+    pd.DataFrame(rows, columns=["plate_size [m]", "sinkage [m]", "pressure [Pa]"]).to_csv(
+        path, index=False)
+    result = fit_file(path)
+    if refusal:
+        refused_in_one_line(result, refusal)
+        assert not (tmp_path / "fit-out").exists()
+    else:
+        assert result.exit_code == 0, (result.output, result.exception)
+        listed = CliRunner().invoke(main, ["soils", "--file", str(tmp_path / "fit-out"
+                                                                  / "soil.toml")])
+        assert listed.exit_code == 0, listed.output
+
+
+@pytest.mark.parametrize("name", ['we"ird\\.csv', "new\nline.csv", "[x] 'y'.csv"])
+def test_the_soil_file_quotes_the_data_file_name_as_toml_needs(tmp_path, name):
+    path = tmp_path / name
+    path.write_text((EXAMPLES / "bevameter.csv").read_text())
+    assert fit_file(path).exit_code == 0
+    soil = load_soil_file(tmp_path / "fit-out" / "soil.toml")["fitted"]
+    assert soil.source == f"fitted by softfall fit from {name}"
+
+
+@pytest.mark.parametrize("rows, refusal", [
+    ([(0.05, 0.001, 3e4)], "each plate needs two or more loading readings"),
+    ([(0.05, z, 1e6 * z) for z in Z], "needs plates of two or more sizes"),
+], ids=["one reading", "one plate"])
+def test_data_that_cannot_be_fitted_are_refused_before_any_note(tmp_path, rows, refusal):
+    path = tmp_path / "data.csv"
+    pd.DataFrame(rows, columns=["plate_size [m]", "sinkage [m]", "pressure [Pa]"]).to_csv(
+        path, index=False)
+    refused_in_one_line(fit_file(path, "--model", "all"), refusal)
+
+
+def test_wong_fits_branches_of_two_readings(tmp_path):
+    # a bootstrap draw of a two-reading branch can pick one reading twice (no slope): it is
+    # drawn again, not passed to polyfit (whose RankWarning pytest makes an error)
+    n, k_c, k_phi = TABLE_1["lete-sand"]
+    data = wong_readings(n, k_c * 1e3, k_phi * 1e3, 1e6, 5e9)
+    unloading = data[data["branch"] == "unloading"].groupby(["plate_size [m]", "cycle"]).head(2)
+    data = pd.concat([data[data["branch"] == "loading"], unloading]).sort_index()
+    fit = fit_wong(read_plate_tests(data))
+    assert fit.values["k_0"] == pytest.approx(1e6, rel=1e-6)
+    assert fit.values["k_uA"] == pytest.approx(5e9, rel=1e-8)

@@ -6,8 +6,11 @@ them), its plots and table read only the :class:`softfall.SimulationResult`. A v
 refuses is shown as a message on the page; the plots keep the last good result.
 """
 
+import errno
 import io
 import logging
+import re
+import socket
 import warnings
 from pathlib import Path
 
@@ -73,6 +76,9 @@ CHOICES = {
 SCENARIO_SOIL = "the scenario's own soil"
 CASES = {"current": dict(line_dash="solid", alpha=1.0), "pinned": dict(line_dash="dashed",
                                                                      alpha=0.6)}
+#: A name browsers may reach the page by, as Bokeh matches it: a host name or IPv4 address, any
+#: dot-separated part of it ``*``, and a port or ``*`` after a colon if wanted.
+ORIGIN = re.compile(r"(\*|[A-Za-z0-9-]+)(\.(\*|[A-Za-z0-9-]+))*(:(?P<port>\*|\d{1,5}))?")
 log = logging.getLogger(__name__)
 
 
@@ -461,15 +467,49 @@ class Explorer:
         return pn.Row(inputs, results)
 
 
+def _checked_port(address: str, port: int) -> int:
+    """`port` (for 0, a free one) once listened on at `address` for a moment, or a one-line
+    refusal naming ``--port`` or ``--address`` where that cannot be done."""
+    if not 0 <= port <= 65535:
+        raise SoftfallInputError(f"--port {port}: must be in 0-65535 (0: any free port)")
+    try:
+        family, _, _, _, where = socket.getaddrinfo(address, port, type=socket.SOCK_STREAM)[0]
+    except (socket.gaierror, UnicodeError):
+        raise SoftfallInputError(f"--address {address!r}: not an IP address, nor a host name "
+                                 "this machine can resolve") from None
+    try:
+        with socket.create_server(where, family=family) as probe:
+            return probe.getsockname()[1]
+    except OSError as error:
+        if error.errno == errno.EADDRINUSE:
+            raise SoftfallInputError(f"--port {port}: already in use on {address}; choose "
+                                     "another port, or 0 for any free one") from None
+        raise SoftfallInputError(f"--address {address!r} --port {port}: cannot listen there "
+                                 f"({error.strerror})") from None
+
+
+def _check_origin(origin: str) -> str:
+    """`origin` (an ``--allow-origin``), or a one-line refusal where it is not a host[:port]."""
+    match = ORIGIN.fullmatch(origin)
+    if not match or (match["port"] not in (None, "*") and int(match["port"]) > 65535):
+        raise SoftfallInputError(f"--allow-origin {origin!r}: must be HOST or HOST:PORT, a host "
+                                 "name or IPv4 address (any part may be *) and a port in "
+                                 "0-65535 (or *)")
+    return origin
+
+
 def serve(scenario_path=None, port: int = 5006, address: str = "127.0.0.1", show: bool = True,
           allow_origins=()) -> None:
     """Serve the page at ``http://ADDRESS:PORT/`` until interrupted; one page per browser tab.
+    Port 0 serves on a free port (the printed address names it).
 
     `allow_origins` are further ``host:port`` names a browser may reach the page by (needed
     when `address` is not a local one).
     """
     from .fast import load_engine
 
+    port = _checked_port(address, port)
+    allow_origins = [_check_origin(origin) for origin in allow_origins]
     default = Path(__file__).resolve().parent / "data" / "scenarios" / "paper.toml"
     scenario = load_scenario(scenario_path or default)
     load_engine()

@@ -21,17 +21,19 @@ given cohesion and unit weight; Wong's unloading moduli (Eq. 8) from the unloadi
 with ``k_0, k_uA >= 0`` so that ``k_A > 0`` (standard errors by bootstrap).
 """
 
+import functools
 import io
 import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
+import tomli_w
 from scipy.optimize import least_squares, nnls
 
 from .errors import SoftfallInputError
 from .pressure_sinkage import bekker_pressure, upadhyaya_pressure, wong_unloading_modulus
-from .rules import FINITE, NONNEGATIVE, RULES
+from .rules import FINITE, NONNEGATIVE, RULES, Rule
 from .units import read_text, split_key, to_si
 
 #: Above this |correlation| of k_c and k_phi the plates are too alike to tell them apart.
@@ -44,6 +46,10 @@ Z95 = 1.959963984540054
 COVARIANCE_FILE = "soil-covariance.csv"
 
 UNIT_KINDS = {"plate_size": "length", "sinkage": "length", "pressure": "pressure"}
+#: The rule of each column (SI); pressure at most 1 GPa, several times the crushing strength of
+#: rock, which no soil bears.
+COLUMN_RULES = {"plate_size": RULES["plate_size"], "sinkage": NONNEGATIVE,
+                "pressure": Rule(0.0, 1e9)}
 
 
 @dataclass
@@ -106,7 +112,7 @@ def _plate_columns(data: pd.DataFrame) -> dict:
                                      f"quantity {name!r} is given twice; keep one")
         if name in UNIT_KINDS:
             values = FINITE.check_array(f"column {str(column)!r}", data[column].to_numpy())
-            found[name] = RULES.get(name, NONNEGATIVE).check_array(
+            found[name] = COLUMN_RULES[name].check_array(
                 f"column {str(column)!r}", to_si(f"column {column!r}", values, unit,
                                                  UNIT_KINDS[name]))
         elif name == "cycle":
@@ -122,7 +128,8 @@ def _plate_columns(data: pd.DataFrame) -> dict:
 
 def read_plate_tests(data) -> pd.DataFrame:
     """Check and convert a plate-test table to SI columns ``b, shape, sinkage, pressure,
-    branch, cycle``; `data` is a CSV path or a DataFrame."""
+    branch, cycle``; `data` is a CSV path or a DataFrame. Data Bekker's law cannot be fitted
+    to are refused here, before any fit starts."""
     if not isinstance(data, pd.DataFrame):
         data = _read_csv(data)
     if data.empty:
@@ -152,7 +159,21 @@ def read_plate_tests(data) -> pd.DataFrame:
             raise SoftfallInputError(
                 f"plate b = {b:g} m, cycle {cycle}: loading sinkage must increase from row to "
                 "row (non-monotonic loading data)")
+    _check_bekker_can_fit(table)
     return table
+
+
+def _check_bekker_can_fit(table) -> None:
+    """Refuse data Bekker's law, which every fit of ``softfall fit`` includes, cannot be fitted
+    to: it needs plates of two sizes, each with two loading readings, and pressure that changes
+    with sinkage on one of them at least (flat readings give n = 0; a soil's n must be > 0)."""
+    b, _, p = _loading(table)
+    _need_two_plates(b, "bekker")
+    if all(np.ptp(p[b == size]) == 0 for size in np.unique(b)):
+        raise SoftfallInputError(
+            f"plate-test data: pressure is the same at every loading sinkage of each plate "
+            f"({p[0]:g} Pa on plate b = {b[0]:g} m): Bekker's n (> 0) needs pressure that "
+            "changes with sinkage")
 
 
 def _loading(table):
@@ -174,10 +195,30 @@ def _need_two_plates(b, model):
                                  f"have one (b = {b[0]:g} m)")
 
 
+def _refuse_float_errors(fit):
+    """`fit` with floating-point overflow, division by zero or 0/0 (readings too large or too
+    small for the floats of the fit) refused in one line, not passed on as numpy's warnings."""
+
+    @functools.wraps(fit)
+    def checked(*args, **kwargs):
+        try:
+            with np.errstate(over="raise", divide="raise", invalid="raise"):
+                return fit(*args, **kwargs)
+        except FloatingPointError as error:
+            raise SoftfallInputError(
+                f"plate-test data: the fit cannot be computed from these readings ({error}): "
+                "their values are too large or too small for floating point"
+            ) from None
+
+    return checked
+
+
 def _quality(predicted, measured):
+    """R^2 (NaN where the measured values are all alike: nothing to explain) and RMSE."""
     residual = measured - predicted
     total = np.sum((measured - measured.mean()) ** 2)
-    return 1.0 - np.sum(residual**2) / total, float(np.sqrt(np.mean(residual**2)))
+    r_squared = 1.0 - np.sum(residual**2) / total if total > 0 else float("nan")
+    return r_squared, float(np.sqrt(np.mean(residual**2)))
 
 
 def _least_squares(model_pressure, start, b, z, p):
@@ -194,6 +235,7 @@ def _least_squares(model_pressure, start, b, z, p):
     return result.x, covariance
 
 
+@_refuse_float_errors
 def fit_bernstein(table) -> dict:
     """Eq. (1) per plate by a log-log line: ``{b: (k, n)}``."""
     b, z, p = _loading(table)
@@ -205,6 +247,7 @@ def fit_bernstein(table) -> dict:
     return fits
 
 
+@_refuse_float_errors
 def fit_bekker_two_plate(table) -> Fit:
     """The classical two-plate method (Section 1): log-log lines of each plate, their mean slope
     ``n``, each plate's modulus ``k_i`` at that ``n``, then ``k_i = k_c/b_i + k_phi`` solved by
@@ -223,6 +266,7 @@ def fit_bekker_two_plate(table) -> Fit:
                {"k_c": "N/m^(n+1)", "k_phi": "N/m^(n+2)", "n": "-"}, r2, rmse)
 
 
+@_refuse_float_errors
 def fit_bekker(table) -> Fit:
     """Eq. (2) by nonlinear least squares on every loading reading (log pressure)."""
     b, z, p = _loading(table)
@@ -238,14 +282,19 @@ def fit_bekker(table) -> Fit:
                                                   theta0[2]], b, z, p)
     factors = np.array([scale, scale, 1.0])
     values = theta * factors
+    if RULES["n"].broken([values[2]])[0]:
+        raise SoftfallInputError(
+            f"plate-test data: Bekker's n fitted to these readings is {values[2]:.4g}; a soil "
+            f"set's n must be {RULES['n'].describe()} (pressure rising with sinkage, no faster "
+            "than sinkage^4)")
     covariance = covariance * np.outer(factors, factors)
     errors = np.sqrt(np.diag(covariance))
-    correlation = covariance[0, 1] / (errors[0] * errors[1])
+    correlation = _correlation(covariance)
     r2, rmse = _quality(bekker_pressure(z, *values[:2], values[2], b), p)
     fit = Fit("bekker", dict(zip(("k_c", "k_phi", "n"), values.tolist(), strict=True)),
               dict(zip(("k_c", "k_phi", "n"), errors.tolist(), strict=True)),
               {"k_c": "N/m^(n+1)", "k_phi": "N/m^(n+2)", "n": "-"}, r2, rmse,
-              correlation=float(correlation), covariance=covariance)
+              correlation=correlation, covariance=covariance)
     if abs(correlation) > CORRELATION_LIMIT:
         fit.warnings.append(
             f"k_c and k_phi are poorly identified (correlation {correlation:+.4f}): the plate "
@@ -254,6 +303,16 @@ def fit_bekker(table) -> Fit:
     return fit
 
 
+def _correlation(covariance) -> float:
+    """The correlation of the first two estimates; NaN where their errors are 0 (an exact fit)
+    or infinite (a singular Jacobian)."""
+    errors = np.sqrt(np.diag(covariance)[:2])
+    if not np.all(np.isfinite(errors) & (errors > 0)):
+        return float("nan")
+    return float(covariance[0, 1] / (errors[0] * errors[1]))
+
+
+@_refuse_float_errors
 def fit_upadhyaya(table) -> Fit:
     """Eq. (3) by nonlinear least squares: ``k_1`` [Pa], ``k_2`` [Pa/m], ``n``."""
     b, z, p = _loading(table)
@@ -292,6 +351,7 @@ def fit_reece(table, cohesion: float, unit_weight: float) -> Fit:
                upadhyaya.r_squared, upadhyaya.rmse)
 
 
+@_refuse_float_errors
 def fit_wong(table, resamples: int = 400, seed: int = 0) -> Fit:
     """Eq. (8) from the unloading branches: each branch's slope ``k_A`` (p against z, Eq. 7) at
     its starting sinkage ``z_A``, then ``k_A = k_0 + k_uA z_A`` with ``k_0, k_uA >= 0``.
@@ -304,7 +364,7 @@ def fit_wong(table, resamples: int = 400, seed: int = 0) -> Fit:
     branches = []
     for (b, cycle), group in unloading.groupby(["b", "cycle"]):
         reached = loading[(loading["b"] == b) & (loading["cycle"] <= cycle)]["sinkage"]
-        if len(group) >= 2 and len(reached):  # z_A: the deepest loading before this branch
+        if group["sinkage"].nunique() >= 2 and len(reached):  # a slope, and z_A: the deepest
             branches.append((reached.max(), group["sinkage"].to_numpy(),
                              group["pressure"].to_numpy()))
     if len(branches) < 2 or len({round(z, 12) for z, _, _ in branches}) < 2:
@@ -318,9 +378,14 @@ def fit_wong(table, resamples: int = 400, seed: int = 0) -> Fit:
                            for (_, z, p), index in zip(branches, pick, strict=True)])
         return nnls(design, slopes)[0], slopes
 
-    values, slopes = solve([np.arange(len(z)) for _, z, _ in branches])
     rng = np.random.default_rng(seed)
-    draws = np.array([solve([rng.integers(0, len(z), len(z)) for _, z, _ in branches])[0]
+
+    def resample(z):  # readings drawn with replacement, at two sinkages or more (a slope)
+        pick = rng.integers(0, len(z), len(z))
+        return pick if np.ptp(z[pick]) > 0 else resample(z)
+
+    values, slopes = solve([np.arange(len(z)) for _, z, _ in branches])
+    draws = np.array([solve([resample(z) for _, z, _ in branches])[0]
                       for _ in range(resamples)])
     errors = draws.std(axis=0, ddof=1)
     r2, rmse = _quality(design @ values, slopes)
@@ -332,16 +397,14 @@ def fit_wong(table, resamples: int = 400, seed: int = 0) -> Fit:
 def soil_file_text(bekker: Fit, source: str, cohesion: float, wong: Fit | None = None,
                    name: str = "fitted") -> str:
     """A soil parameter-set file (TOML) that scenarios accept (``[soil] file = ...``)."""
-    lines = [f'source = "fitted by softfall fit from {source}"', "", f"[{name}]",
-             'description = "Bekker parameters fitted to plate-sinkage tests"',
-             f'"n [-]" = {float(bekker.values["n"])!r}',
-             f'"k_c [N/m^(n+1)]" = {float(bekker.values["k_c"])!r}',
-             f'"k_phi [N/m^(n+2)]" = {float(bekker.values["k_phi"])!r}',
-             f'"cohesion [Pa]" = {float(cohesion)!r}']
+    soil = {"description": "Bekker parameters fitted to plate-sinkage tests",
+            "n [-]": float(bekker.values["n"]), "k_c [N/m^(n+1)]": float(bekker.values["k_c"]),
+            "k_phi [N/m^(n+2)]": float(bekker.values["k_phi"]),
+            "cohesion [Pa]": float(cohesion)}
     if wong is not None:
-        lines += [f'"wong_k0 [N/m^3]" = {float(wong.values["k_0"])!r}',
-                  f'"wong_kuA [N/m^4]" = {float(wong.values["k_uA"])!r}']
-    return "\n".join(lines) + "\n"
+        soil.update({"wong_k0 [N/m^3]": float(wong.values["k_0"]),
+                     "wong_kuA [N/m^4]": float(wong.values["k_uA"])})
+    return tomli_w.dumps({"source": f"fitted by softfall fit from {source}", name: soil})
 
 
 def covariance_table(fit: Fit) -> pd.DataFrame:

@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 
 from .equations import triangle_work
+from .errors import SoftfallInputError
 from .outputs import prepare_outputs, write_set
 from .units import split_key
 
@@ -408,6 +409,7 @@ def build_result(scenario, samples, falls, termination, warned, engine):
 
     if isinstance(samples, pd.DataFrame):
         samples = _samples_of_frame(samples)
+    _refuse_overflow(samples)
     if not isinstance(falls, dict):
         falls = {key: frame.to_numpy() for key, frame in pd.DataFrame(falls).items()}
     found = fall_warnings(scenario, falls) + list(warned)
@@ -415,6 +417,26 @@ def build_result(scenario, samples, falls, termination, warned, engine):
         warnings.warn(message, category, stacklevel=4)
     return SimulationResult._of_records(EngineRecords(scenario, samples, falls), termination,
                                         [message for message, _ in found], engine)
+
+
+def _refuse_overflow(samples: dict) -> None:
+    """Refuse a run whose state (positions, speeds, works) overflowed to inf or NaN: inputs
+    whose products pass floating point's range (a mass of 1e308 kg, a damper of 1e300 N s/m)
+    give numbers that mean nothing."""
+    state = np.column_stack([samples[name] for name in OVERFLOW_CHECKED])
+    broken = ~np.isfinite(state).all(axis=1)
+    if broken.any():
+        first = int(np.argmax(broken))
+        name = OVERFLOW_CHECKED[int(np.argmax(~np.isfinite(state[first])))]
+        raise SoftfallInputError(
+            f"run: {name} = {state[first, OVERFLOW_CHECKED.index(name)]} at t = "
+            f"{samples['time'][first]:.6g} s: the state overflowed floating point; the "
+            "scenario's magnitudes (masses, stiffness, damping, gravity) are beyond what it "
+            "can hold")
+
+
+#: The state a run's samples must keep finite.
+OVERFLOW_CHECKED = ("z_s", "z_us", "v_s", "v_us", "soil_work", "damper_work")
 
 
 def _samples_of_frame(series: pd.DataFrame) -> dict:

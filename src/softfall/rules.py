@@ -22,6 +22,12 @@ from .errors import SoftfallInputError
 MAX_FALLS = 100_000
 #: Longest run, in shortest natural periods of the rover on the soil (at 20 steps a period).
 MAX_PERIODS = 1e5
+#: Most integration steps and closed-form pieces a run may take: a guard, far above what a
+#: run within MAX_PERIODS needs (20 steps a period), against a run that cannot end.
+MAX_STEPS = 20_000_000
+#: An explicit integrator's largest stable step, in time constants of a decaying mode: DOP853's
+#: stability region reaches about -6 on the real axis.
+STABLE_STEP = 6.0
 #: Most cases a sweep or a study may hold.
 MAX_CASES = 100_000_000
 #: Largest per-fall table a batch may allocate [bytes] (cases x max_falls x fields x 8).
@@ -139,6 +145,20 @@ def check_run_length(where: str, t_end: float, shortest_period: float) -> None:
             f"suspension); at most {MAX_PERIODS:g} periods ({MAX_PERIODS * shortest_period:.3g}"
             " s) can run in reasonable time: lower t_end, or make the rover less stiff or the "
             "wheel heavier")
+
+
+def check_damper_steps(where: str, t_end: float, reduced_mass: float, damping: float) -> None:
+    """Refuse a damper so strong that a run to `t_end` [s] needs more than :data:`MAX_STEPS`
+    steps even at an explicit integrator's largest stable one: the suspension's relative motion
+    relaxes with the time constant mu/c (mu the reduced mass [kg], c the damping [N s/m]), and
+    each step is at most :data:`STABLE_STEP` of it."""
+    if damping > 0 and not t_end * damping <= MAX_STEPS * STABLE_STEP * reduced_mass:
+        constant = reduced_mass / damping
+        raise SoftfallInputError(
+            f"{where}: suspension_damping = {damping:g} N s/m relaxes the suspension in "
+            f"mu/c = {constant:.3g} s; a run to t_end = {t_end:g} s would take more than "
+            f"{MAX_STEPS:.3g} steps of an explicit integrator (each at most {STABLE_STEP:g} "
+            "mu/c): lower the damping or t_end")
 
 
 def check_table_size(where: str, cases: int, max_falls: int, fields: int) -> None:

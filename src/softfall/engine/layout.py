@@ -4,6 +4,8 @@ the codes it reports, the state record of a running case and the compile options
 
 from numba import types
 
+from ..rules import MAX_STEPS  # noqa: F401 (the most steps and pieces a case may take)
+
 #: Row layout of a case's parameters (SI; options as codes).
 PARAMETERS = (
     "sprung_mass", "unsprung_mass", "suspension_stiffness", "suspension_damping", "gravity",
@@ -85,10 +87,6 @@ INLINED = dict(COMPILED, inline="always")
 #: argument types its compile plan gives (softfall.engine.cache.parts).
 VECTOR, TABLE = types.float64[::1], types.float64[:, ::1]
 
-#: Most integration steps and closed-form pieces a case may take: a guard, far above what a
-#: run within softfall.rules.MAX_PERIODS needs (20 steps a period), against a run that cannot
-#: end.
-MAX_STEPS = 20_000_000
 #: Steps are bounded by this fraction of the shortest natural period (as in the reference engine).
 STEP_FRACTION = 1.0 / 20.0
 LOAD_TOLERANCE = 1e-9  # as the reference engine's
