@@ -388,7 +388,7 @@ CASES = {
                          "field 'sprung_mass [kg]\\n': not of the form 'name [unit]'"),
     "damping 1e300": (run_with(scenario(('"suspension_damping [N s/m]" = 100.0',
                                          '"suspension_damping [N s/m]" = 1e300'))),
-                      "rover: suspension_damping = 1e+300 N s/m relaxes the suspension in "
+                      "run: suspension_damping = 1e+300 N s/m relaxes the suspension in "
                       "mu/c = 4.44e-300 s"),
     "damping past the step limit": (run_with(scenario(('"suspension_damping [N s/m]" = 100.0',
                                                        '"suspension_damping [N s/m]" = 1.8e8'))),

@@ -146,8 +146,9 @@ def parameters_of(scenario) -> np.ndarray:
 
 def check_run_lengths(rows: np.ndarray, where) -> None:
     """Refuse, before any run starts, a row whose ``t_end`` spans more than
-    :data:`softfall.rules.MAX_PERIODS` of its shortest natural period; `where(i)` names row i."""
-    from .rules import MAX_PERIODS, check_run_length
+    :data:`softfall.rules.MAX_PERIODS` of its shortest natural period, or whose damper would
+    need too many steps (:func:`softfall.rules.check_damper_steps`); `where(i)` names row i."""
+    from .rules import MAX_PERIODS, check_damper_steps, check_run_length, damper_too_strong
 
     periods = np.empty(len(rows))
     shortest_periods(rows, periods)
@@ -157,6 +158,14 @@ def check_run_lengths(rows: np.ndarray, where) -> None:
     if bad.any():
         index = int(np.argmax(bad))
         check_run_length(where(index), float(t_end[index]), float(periods[index]))
+    m_s, m_us, damping = rows[:, P["sprung_mass"]], rows[:, P["unsprung_mass"]], \
+        rows[:, P["suspension_damping"]]
+    reduced = 1.0 / (1.0 / m_s + 1.0 / m_us)  # (m_s m_us / M, which overflows for m_s ~ 1e308)
+    bad = damper_too_strong(t_end, reduced, damping)
+    if bad.any():
+        index = int(np.argmax(bad))
+        check_damper_steps(where(index), float(t_end[index]), float(reduced[index]),
+                           float(damping[index]))
 
 
 def _flag_warnings(flags: int, scenario, count: int) -> list:

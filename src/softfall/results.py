@@ -420,9 +420,10 @@ def build_result(scenario, samples, falls, termination, warned, engine):
 
 
 def _refuse_overflow(samples: dict) -> None:
-    """Refuse a run whose state (positions, speeds, works) overflowed to inf or NaN: inputs
-    whose products pass floating point's range (a mass of 1e308 kg, a damper of 1e300 N s/m)
-    give numbers that mean nothing."""
+    """Refuse a run whose motion (positions, speeds) overflowed to inf or NaN: inputs whose
+    products pass floating point's range (a mass of 1e308 kg, gravity of 1e300 m/s^2) give
+    numbers that mean nothing. (Energies past 1e308 J alone leave the motion as it is: the
+    audit's residual is then NaN.)"""
     state = np.column_stack([samples[name] for name in OVERFLOW_CHECKED])
     broken = ~np.isfinite(state).all(axis=1)
     if broken.any():
@@ -436,7 +437,7 @@ def _refuse_overflow(samples: dict) -> None:
 
 
 #: The state a run's samples must keep finite.
-OVERFLOW_CHECKED = ("z_s", "z_us", "v_s", "v_us", "soil_work", "damper_work")
+OVERFLOW_CHECKED = ("z_s", "z_us", "v_s", "v_us")
 
 
 def _samples_of_frame(series: pd.DataFrame) -> dict:

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from .equations import STANDARD_GRAVITY, bearing_modulus
 from .errors import SoftfallInputError
-from .rules import RULES, check_damper_steps
+from .rules import RULES
 from .soil_change import STIFFNESS_UPDATES
 from .soils import (
     SOIL_QUANTITIES,
@@ -133,9 +133,7 @@ def check_scenario(scenario: Scenario) -> None:
     for name, (field_name, value) in numeric_fields(scenario).items():
         if value is not None:
             RULES[name].check(field_name, value)
-    options, soil, wheel, rover = scenario.options, scenario.soil, scenario.wheel, scenario.rover
-    check_damper_steps("rover", scenario.run.t_end, rover.sprung_mass * rover.unsprung_mass
-                       / (rover.sprung_mass + rover.unsprung_mass), rover.suspension_damping)
+    options, soil, wheel = scenario.options, scenario.soil, scenario.wheel
     _choice("model.force_law", options.force_law, FORCE_LAWS)
     _choice("model.memory", options.memory, MEMORIES)
     _choice("model.soil_change", options.soil_change, STIFFNESS_UPDATES)

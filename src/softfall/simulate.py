@@ -29,7 +29,7 @@ from .results import (
     cut_short_message,
     unloading_line_message,
 )
-from .rules import check_run_length
+from .rules import check_damper_steps, check_run_length
 from .scenario import Scenario
 from .soil_change import soil_of_fall
 from .wheel_force import (
@@ -102,6 +102,8 @@ class _ReferenceRun:
         self.atol = self.rtol * np.array([length, length, speed, speed, energy, energy]) * 1e-2
         period = self._shortest_period()
         check_run_length("run", self.t_end, period)
+        check_damper_steps("run", self.t_end, 1.0 / (1.0 / self.m_s + 1.0 / self.m_us),
+                           rover.suspension_damping)
         self.max_step = STEP_FRACTION * period
         self.y0 = np.array([0.0, 0.0, v0, v0, 0.0, 0.0])
 
