@@ -399,6 +399,8 @@ CASES = {
     "gravity 1e300 overflows": (run_with(scenario(('body = "earth"',
                                                    '"gravity [m/s^2]" = 1e300'))),
                                 "the state overflowed floating point"),
+    "scenario a device": ((["run", "/dev/zero"], {}),
+                          "scenario '/dev/zero': not a regular file (a device or a pipe?)"),
     "out name too long": (run_with(PAPER, "--out", "{tmp}/" + "a" * 300),
                           "File name too long"),
     "sweep choice as a range": (sweep_with('scenario = "paper.toml"\n[axes]\nforce_law = '
@@ -586,3 +588,14 @@ def test_the_damper_limit_is_the_step_budget_at_the_largest_stable_step():
     check_damper_steps("rover", 3.0, mu, 0.0)
     with pytest.raises(SoftfallInputError, match=r"mu/c = 2\.4\de-08 s"):
         check_damper_steps("rover", 3.0, mu, 1.79e8)
+
+
+def test_a_pipe_given_as_the_scenario_is_refused_not_waited_on(tmp_path):
+    """Opening a FIFO to read waits for a writer that never comes: the run once hung there
+    (a real process, so that the old code fails by its timeout rather than hang the suite)."""
+    os.mkfifo(tmp_path / "pipe.toml")
+    done = subprocess.run([sys.executable, "-m", "softfall", "run", str(tmp_path / "pipe.toml")],
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.splitlines() == [f"error: scenario '{tmp_path / 'pipe.toml'}': not a "
+                                        "regular file (a device or a pipe?); give a file"]

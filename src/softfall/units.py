@@ -5,16 +5,28 @@ module parses ``"name [unit]"`` keys and converts the value once, on the way in.
 """
 
 import re
+import stat
 import tomllib
 from pathlib import Path
 
 from .errors import SoftfallInputError
 
+#: The largest input file read [bytes]: a scenario, a spec, a soil file or plate-test data.
+MAX_INPUT_BYTES = 64 * 2**20
+
 
 def read_text(path, what: str) -> str:
-    """The text of file `path` (UTF-8), or a clear error naming `what` it was to be."""
+    """The text of file `path` (UTF-8), or a clear error naming `what` it was to be (also for a
+    device or a pipe, which could be read without end, and for a file past 64 MiB)."""
     path = Path(path)
     try:
+        info = path.stat()
+        if not stat.S_ISREG(info.st_mode) and not stat.S_ISDIR(info.st_mode):
+            raise SoftfallInputError(f"{what} {str(path)!r}: not a regular file (a device or a "
+                                     "pipe?); give a file")
+        if info.st_size > MAX_INPUT_BYTES:
+            raise SoftfallInputError(f"{what} {str(path)!r}: {info.st_size / 2**20:.0f} MiB; an "
+                                     f"input file may be at most {MAX_INPUT_BYTES // 2**20} MiB")
         data = path.read_bytes()
     except FileNotFoundError:
         raise SoftfallInputError(f"{what} {str(path)!r}: no such file") from None
