@@ -381,8 +381,10 @@ def fit_wong(table, resamples: int = 400, seed: int = 0) -> Fit:
     rng = np.random.default_rng(seed)
 
     def resample(z):  # readings drawn with replacement, at two sinkages or more (a slope)
-        pick = rng.integers(0, len(z), len(z))
-        return pick if np.ptp(z[pick]) > 0 else resample(z)
+        while True:
+            pick = rng.integers(0, len(z), len(z))
+            if np.ptp(z[pick]) > 0:
+                return pick
 
     values, slopes = solve([np.arange(len(z)) for _, z, _ in branches])
     draws = np.array([solve([resample(z) for _, z, _ in branches])[0]
