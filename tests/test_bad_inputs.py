@@ -352,6 +352,10 @@ CASES = {
     "fit branch unknown": (fit_with(csv_rows([row[:4] + ("up", 1) for row in TWO_PLATES])),
                            "'up' is not 'loading' or 'unloading'"),
     "fit one plate": (fit_with(csv_rows(TWO_PLATES[:3])), "needs plates of two or more sizes"),
+    "fit one unloading branch, all models": (
+        fit_with(csv_rows(TWO_PLATES + [(0.05, "rectangular", z, 1e5 * 1.05 * z - 800.0,
+                                         "unloading", 1) for z in (0.029, 0.028)]),
+                 "--model", "all"), "model 'wong' needs two or more unloading branches"),
     "fit not monotonic": (fit_with(csv_rows(TWO_PLATES[:3][::-1] + TWO_PLATES[3:])),
                           "loading sinkage must increase"),
     "fit ragged rows": (fit_with(CSV_HEADER + "0.05,rectangular,0.01,1,loading,1,9,9\n"),

@@ -332,16 +332,16 @@ def fit(data, model, out_dir, cohesion, unit_weight, force):
     targets = prepare_outputs(out_dir, ("soil.toml", "fit.png", "summary.csv",
                                         fitting.COVARIANCE_FILE), force)
     table = fitting.read_plate_tests(data)
-    models = fitting.MODELS if model == "all" else (model,)
+    models, skipped = fitting.MODELS if model == "all" else (model,), []
     if model == "all" and not (cohesion > 0 and unit_weight > 0):
         models = tuple(m for m in models if m != "reece")
-        errors.print("[yellow]note:[/] Reece's form skipped: it needs --cohesion and "
-                     "--unit-weight", highlight=False)
+        skipped.append("Reece's form skipped: it needs --cohesion and --unit-weight")
     if model == "all" and not (table["branch"] == "unloading").any():
         models = tuple(m for m in models if m != "wong")
-        errors.print("[yellow]note:[/] Wong's moduli skipped: the data have no unloading "
-                     "branches", highlight=False)
+        skipped.append("Wong's moduli skipped: the data have no unloading branches")
     fits = fitting.fit_all(table, models, cohesion, unit_weight)
+    for note in skipped:  # (once the fits stand: a refusal is the one line)
+        errors.print(f"[yellow]note:[/] {note}", highlight=False)
     summary = pd.concat([f.table() for f in fits.values()], ignore_index=True)
     shown = Table(title=f"fits to {data}", title_justify="left")
     for column in ("model", "parameter", "value", "standard error", "unit", "R^2"):
