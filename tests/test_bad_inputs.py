@@ -587,11 +587,10 @@ def test_the_damper_limit_is_the_step_budget_at_the_largest_stable_step():
     from softfall.errors import SoftfallInputError
     from softfall.rules import check_damper_steps
 
-    mu = 40.0 * 5.0 / 45.0
-    check_damper_steps("rover", 3.0, mu, 1.77e8)
-    check_damper_steps("rover", 3.0, mu, 0.0)
+    check_damper_steps("rover", 3.0, 40.0, 5.0, 1.77e8)
+    check_damper_steps("rover", 3.0, 40.0, 5.0, 0.0)
     with pytest.raises(SoftfallInputError, match=r"mu/c = 2\.4\de-08 s"):
-        check_damper_steps("rover", 3.0, mu, 1.79e8)
+        check_damper_steps("rover", 3.0, 40.0, 5.0, 1.79e8)
 
 
 def test_a_pipe_given_as_the_scenario_is_refused_not_waited_on(tmp_path):

@@ -160,12 +160,11 @@ def check_run_lengths(rows: np.ndarray, where) -> None:
         check_run_length(where(index), float(t_end[index]), float(periods[index]))
     m_s, m_us, damping = rows[:, P["sprung_mass"]], rows[:, P["unsprung_mass"]], \
         rows[:, P["suspension_damping"]]
-    reduced = 1.0 / (1.0 / m_s + 1.0 / m_us)  # (m_s m_us / M, which overflows for m_s ~ 1e308)
-    bad = damper_too_strong(t_end, reduced, damping)
+    bad = damper_too_strong(t_end, m_s, m_us, damping)
     if bad.any():
         index = int(np.argmax(bad))
-        check_damper_steps(where(index), float(t_end[index]), float(reduced[index]),
-                           float(damping[index]))
+        check_damper_steps(where(index), float(t_end[index]), float(m_s[index]),
+                           float(m_us[index]), float(damping[index]))
 
 
 def _flag_warnings(flags: int, scenario, count: int) -> list:

@@ -419,25 +419,24 @@ def build_result(scenario, samples, falls, termination, warned, engine):
                                         [message for message, _ in found], engine)
 
 
+#: The state a run's samples must keep finite.
+OVERFLOW_CHECKED = ("z_s", "z_us", "v_s", "v_us")
+
+
 def _refuse_overflow(samples: dict) -> None:
     """Refuse a run whose motion (positions, speeds) overflowed to inf or NaN: inputs whose
     products pass floating point's range (a mass of 1e308 kg, gravity of 1e300 m/s^2) give
     numbers that mean nothing. (Energies past 1e308 J alone leave the motion as it is: the
     audit's residual is then NaN.)"""
-    state = np.column_stack([samples[name] for name in OVERFLOW_CHECKED])
-    broken = ~np.isfinite(state).all(axis=1)
-    if broken.any():
-        first = int(np.argmax(broken))
-        name = OVERFLOW_CHECKED[int(np.argmax(~np.isfinite(state[first])))]
+    finite = np.isfinite(np.column_stack([samples[name] for name in OVERFLOW_CHECKED]))
+    if not finite.all():
+        first = int(np.argmax(~finite.all(axis=1)))
+        column = int(np.argmax(~finite[first]))
+        name = OVERFLOW_CHECKED[column]
         raise SoftfallInputError(
-            f"run: {name} = {state[first, OVERFLOW_CHECKED.index(name)]} at t = "
-            f"{samples['time'][first]:.6g} s: the state overflowed floating point; the "
-            "scenario's magnitudes (masses, stiffness, damping, gravity) are beyond what it "
-            "can hold")
-
-
-#: The state a run's samples must keep finite.
-OVERFLOW_CHECKED = ("z_s", "z_us", "v_s", "v_us")
+            f"run: {name} = {samples[name][first]} at t = {samples['time'][first]:.6g} s: the "
+            "state overflowed floating point; the scenario's magnitudes (masses, stiffness, "
+            "damping, gravity) are beyond what it can hold")
 
 
 def _samples_of_frame(series: pd.DataFrame) -> dict:

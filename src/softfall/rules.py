@@ -147,23 +147,31 @@ def check_run_length(where: str, t_end: float, shortest_period: float) -> None:
             "wheel heavier")
 
 
-def damper_too_strong(t_end, reduced_mass, damping) -> np.ndarray:
+def damper_too_strong(t_end, sprung_mass, unsprung_mass, damping) -> np.ndarray:
     """Where a damper is so strong that a run to `t_end` [s] needs more than :data:`MAX_STEPS`
     steps even at an explicit integrator's largest stable one: the suspension's relative motion
     relaxes with the time constant mu/c (mu the reduced mass [kg], c the damping [N s/m]), and
     each step is at most :data:`STABLE_STEP` of it. (Of arrays, or of one case's numbers.)"""
     with np.errstate(invalid="ignore", over="ignore"):
-        return ~(np.asarray(t_end) * damping <= MAX_STEPS * STABLE_STEP * reduced_mass)
+        return ~(np.asarray(t_end) * damping
+                 <= MAX_STEPS * STABLE_STEP * reduced_mass(sprung_mass, unsprung_mass))
 
 
-def check_damper_steps(where: str, t_end: float, reduced_mass: float, damping: float) -> None:
+def reduced_mass(sprung_mass, unsprung_mass):
+    """m_s m_us / (m_s + m_us) [kg], as 1 / (1/m_s + 1/m_us): no overflow for m_s ~ 1e308."""
+    return 1.0 / (1.0 / np.asarray(sprung_mass) + 1.0 / np.asarray(unsprung_mass))
+
+
+def check_damper_steps(where: str, t_end: float, sprung_mass: float, unsprung_mass: float,
+                       damping: float) -> None:
     """Refuse a damper too strong for a run to `t_end` (:func:`damper_too_strong`)."""
-    if damper_too_strong(t_end, reduced_mass, damping):
+    if damper_too_strong(t_end, sprung_mass, unsprung_mass, damping):
+        constant = float(reduced_mass(sprung_mass, unsprung_mass)) / damping
         raise SoftfallInputError(
             f"{where}: suspension_damping = {damping:g} N s/m relaxes the suspension in "
-            f"mu/c = {reduced_mass / damping:.3g} s; a run to t_end = {t_end:g} s would take "
-            f"more than {MAX_STEPS:.3g} steps of an explicit integrator (each at most "
-            f"{STABLE_STEP:g} mu/c): lower the damping or t_end")
+            f"mu/c = {constant:.3g} s; a run to t_end = {t_end:g} s would take more than "
+            f"{MAX_STEPS:.3g} steps of an explicit integrator (each at most {STABLE_STEP:g} "
+            "mu/c): lower the damping or t_end")
 
 
 def check_table_size(where: str, cases: int, max_falls: int, fields: int) -> None:

@@ -102,8 +102,7 @@ class _ReferenceRun:
         self.atol = self.rtol * np.array([length, length, speed, speed, energy, energy]) * 1e-2
         period = self._shortest_period()
         check_run_length("run", self.t_end, period)
-        check_damper_steps("run", self.t_end, 1.0 / (1.0 / self.m_s + 1.0 / self.m_us),
-                           rover.suspension_damping)
+        check_damper_steps("run", self.t_end, self.m_s, self.m_us, self.c_s)
         self.max_step = STEP_FRACTION * period
         self.y0 = np.array([0.0, 0.0, v0, v0, 0.0, 0.0])
 
