@@ -74,6 +74,15 @@ class Soil:
         return self.wong_k0 is not None and self.wong_kuA is not None
 
 
+def _text_fields(table: dict, keys, where: str) -> dict:
+    """The text fields `keys` that `table` gives, each checked to be a string."""
+    text = {key: table[key] for key in keys if key in table}
+    for key, value in text.items():
+        if not isinstance(value, str):
+            raise SoftfallInputError(f"{where}.{key} = {value!r}: must be a string")
+    return text
+
+
 def soil_from_table(name: str, table: dict, source: str = "", where: str = "") -> Soil:
     """Build a :class:`Soil` from one TOML table of ``"name [unit]"`` fields, validating each."""
     where = where or f"soil {name!r}"
@@ -82,10 +91,7 @@ def soil_from_table(name: str, table: dict, source: str = "", where: str = "") -
     unknown_fields(table, set(SOIL_QUANTITIES) | SOIL_TEXT_FIELDS, where,
                    plain=SOIL_TEXT_FIELDS)
     values = read_quantities(table, SOIL_QUANTITIES, where)
-    text = {key: table[key] for key in SOIL_TEXT_FIELDS if key in table}
-    for key, value in text.items():
-        if not isinstance(value, str):
-            raise SoftfallInputError(f"{where}.{key} = {value!r}: must be a string")
+    text = _text_fields(table, SOIL_TEXT_FIELDS, where)
     moduli = text.pop("moduli", "given")
     if moduli not in ("given", "density-law"):
         raise SoftfallInputError(
@@ -156,9 +162,7 @@ def with_overrides(soil: Soil, table: dict, where: str) -> Soil:
     unknown_fields(table, set(SOIL_QUANTITIES) | OVERRIDE_TEXT_FIELDS, where,
                    plain=OVERRIDE_TEXT_FIELDS)
     values = read_quantities(table, SOIL_QUANTITIES, where)
-    for key in OVERRIDE_TEXT_FIELDS & table.keys():
-        if not isinstance(table[key], str):
-            raise SoftfallInputError(f"{where}.{key} = {table[key]!r}: must be a string")
+    text = _text_fields(table, OVERRIDE_TEXT_FIELDS, where)
     if soil.moduli == "density-law":
         if "k_c" in values or "k_phi" in values:
             raise SoftfallInputError(f"{where}: soil {soil.name!r} takes k_c and k_phi from the "
@@ -166,4 +170,4 @@ def with_overrides(soil: Soil, table: dict, where: str) -> Soil:
         values["k_c"], values["k_phi"] = (float(v) for v in density_law_moduli(
             values.get("density", soil.density), values.get("n", soil.n)))
     return replace(soil, **values,
-                   **{k: table[k] for k in OVERRIDE_TEXT_FIELDS if k in table})
+                   **text)
