@@ -4,7 +4,7 @@ On the paper scenario, timed in turns (rounds of N calls of each, so that a slow
 shared machine falls on all alike), median per call:
 
 * ``simulate(scenario)``: the whole public call, the result's warnings raised;
-* the engine's own time: the compiled kernel ``simulate_case`` alone, called as ``simulate``
+* the engine's own time: the compiled kernel ``simulate_rows`` alone, called as ``simulate``
   calls it (same parameter row, quadrature, fall and sample arrays);
 * their difference, the cost of checking the scenario and building the result (target
   <= 0.3 ms);
@@ -39,14 +39,22 @@ def in_turns(functions: dict, rounds: int = 40, calls: int = 25) -> dict:
 
 def main() -> None:
     from softfall import load_scenario, simulate
-    from softfall.fast import FALL_FIELDS, SAMPLE_FIELDS, parameters_of, quadrature, simulate_case
+    from softfall.fast import (
+        FALL_FIELDS,
+        SAMPLE_FIELDS,
+        SUMMARY_FIELDS,
+        parameters_of,
+        quadrature,
+        simulate_rows,
+    )
 
     scenario = load_scenario(EXAMPLES / "paper.toml")
     result = simulate(scenario)  # compiles or loads the engine
-    row = parameters_of(scenario)
-    nodes, weights = quadrature(scenario.soil.n, scenario.options.force_law)
-    falls = np.full((scenario.run.max_falls, len(FALL_FIELDS)), np.nan)
-    samples = np.empty((4096, len(SAMPLE_FIELDS)))
+    rows = parameters_of(scenario)[None, :]
+    nodes, weights = (rule[None, :] for rule in quadrature(scenario.soil.n,
+                                                            scenario.options.force_law))
+    falls = np.full((1, scenario.run.max_falls, len(FALL_FIELDS)), np.nan)
+    summary, samples = np.empty((1, len(SUMMARY_FIELDS))), np.empty((1, 4096, len(SAMPLE_FIELDS)))
 
     def all_tables():
         run = simulate(scenario)
@@ -54,7 +62,7 @@ def main() -> None:
 
     times = in_turns({
         "simulate()": lambda: simulate(scenario),
-        "engine": lambda: simulate_case(row, nodes, weights, falls, samples),
+        "engine": lambda: simulate_rows(rows, nodes, weights, falls, summary, samples),
         "simulate() + .falls": lambda: simulate(scenario).falls,
         "simulate() + all tables": all_tables,
     })

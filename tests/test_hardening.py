@@ -10,6 +10,7 @@ import subprocess
 import sys
 import textwrap
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -78,13 +79,16 @@ def test_the_kernel_never_writes_past_the_arrays_it_is_given():
             size = rows * len(fast.FALL_FIELDS)
             memory = np.full(size + 4 * len(fast.FALL_FIELDS), 7.0)  # the table, then a guard
             table = memory[:size].reshape(1, rows, len(fast.FALL_FIELDS))
-            summary = np.zeros((1, 7))
-            fast.simulate_rows(given[None], nodes, weights, table, summary)
+            summary = np.zeros((1, len(fast.SUMMARY_FIELDS)))
+            no_samples = np.empty((1, 0, len(fast.SAMPLE_FIELDS)))
+            fast.simulate_rows(given[None], nodes, weights, table, summary, no_samples)
             assert np.all(memory[size:] == 7.0), "wrote past the table"
             codes.append(int(summary[0, 2]))
-        for shape in ((1, 5), (2, len(fast.PARAMETERS))):  # too few parameters, or rows
-            try:
-                fast.simulate_rows(np.ones(shape), nodes, weights, table, summary)
+        narrow = np.empty((1, 8, len(fast.SAMPLE_FIELDS) - 1))
+        for shape, samples in (((1, 5), no_samples), ((2, len(fast.PARAMETERS)), no_samples),
+                               ((1, len(fast.PARAMETERS)), narrow)):  # too few parameters,
+            try:                                           # rows, or sample fields
+                fast.simulate_rows(np.ones(shape), nodes, weights, table, summary, samples)
             except ValueError:
                 codes.append(-1)
         print(*codes)
@@ -95,7 +99,7 @@ def test_the_kernel_never_writes_past_the_arrays_it_is_given():
     bad_arrays = fast.ERRORS.index("bad_arrays")
     assert codes[:3] == [bad_arrays] * 3 and codes[5] == bad_arrays
     assert codes[3] == codes[4] == 0  # a table of 2 rows: the run stops at 2 falls
-    assert codes[6:] == [-1, -1]  # refused before any row runs
+    assert codes[6:] == [-1, -1, -1]  # refused before any row runs
 
 
 @pytest.mark.parametrize(("damping_ratio", "drop_height", "termination"), [
@@ -119,8 +123,10 @@ def test_a_run_does_not_depend_on_t_end_beyond_its_end(damping_ratio, drop_heigh
         row[fast.P["drop_height"]] = drop_height
     rows = np.tile(row, (4, 1))
     rows[:, fast.P["t_end"]] = (3.0, 1e100, 1e200, 1e300)
-    falls, summary = np.full((4, 5, len(fast.FALL_FIELDS)), np.nan), np.zeros((4, 7))
-    fast.simulate_rows(rows, np.zeros((4, 24)), np.zeros((4, 24)), falls, summary)
+    falls = np.full((4, 5, len(fast.FALL_FIELDS)), np.nan)
+    summary = np.zeros((4, len(fast.SUMMARY_FIELDS)))
+    fast.simulate_rows(rows, np.zeros((4, 24)), np.zeros((4, 24)), falls, summary,
+                       np.empty((4, 0, len(fast.SAMPLE_FIELDS))))
     assert list(summary[:, 1]) == [fast.TERMINATIONS.index(termination)] * 4
     assert list(summary[:, 2]) == [0] * 4
     assert summary[0, 0] >= 2  # a flight, and a touch after it
@@ -201,6 +207,44 @@ def test_ctrl_c_stops_a_long_command_within_seconds_and_leaves_nothing(tmp_path,
     kept = {path.relative_to(out).parts[0] for path in out.rglob("*")} if out.exists() else set()
     assert kept == ({"sweep.zarr"} if command == "sweep" else set())
     assert not list(tmp_path.rglob("*.partial"))
+
+
+def _children(pid):
+    """Ids of the live child processes of `pid` (Linux's /proc)."""
+    found = []
+    for stat_file in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat_file.read_text().rsplit(")", 1)[1].split()
+        except OSError:  # (gone meanwhile)
+            continue
+        if int(fields[1]) == pid and fields[0] != "Z":
+            found.append(int(stat_file.parent.name))
+    return found
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads Linux's /proc")
+def test_ctrl_c_at_the_terminal_while_the_figures_render_stops_the_report_cleanly(tmp_path):
+    """A terminal's Ctrl-C goes to the whole process group: the report's forked renderers
+    (children whose command line is the report's own) as well as the report. It stops with
+    its one line, writes nothing, and leaves no renderer running."""
+    out = tmp_path / "out"
+    arguments = [sys.executable, "-m", "softfall", "paper", "--out", str(out)]
+    process = subprocess.Popen(arguments, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True, start_new_session=True)  # (a group: a terminal's job)
+    command_line = b"".join(argument.encode() + b"\0" for argument in arguments)
+    deadline, renderers = time.monotonic() + 300, []
+    while not renderers:
+        assert process.poll() is None, "the report ended before its figures were rendered"
+        assert time.monotonic() < deadline, "no renderer appeared"
+        renderers = [child for child in _children(process.pid)
+                     if Path(f"/proc/{child}/cmdline").read_bytes() == command_line]
+        time.sleep(0.02)
+    os.killpg(process.pid, signal.SIGINT)
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130, stderr
+    assert stderr.splitlines() == ["interrupted: stopped; no output was written"], stderr
+    assert not out.exists() or not any(out.iterdir())
+    assert not [child for child in renderers if Path(f"/proc/{child}").exists()]
 
 
 def test_an_interrupted_set_leaves_no_file_under_its_final_name(tmp_path):

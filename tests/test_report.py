@@ -1,17 +1,22 @@
 """The paper report: builds on a reduced scenario, all fifteen figures, valid images, warnings
 shown, claims whose tests can tell holds from does-not-hold."""
 
+import multiprocessing
+import os
 import re
+import threading
 import xml.etree.ElementTree as ElementTree
 from dataclasses import replace
 from types import SimpleNamespace
 
+import matplotlib
 import matplotlib.image
 import numpy as np
 import pandas as pd
 import pytest
 
 from softfall import claims
+from softfall.batch import available_cores
 from softfall.claims import WarningLog, check_claims, run_cases, with_options
 from softfall.report_text import per_fall_table, rest_times
 
@@ -207,3 +212,68 @@ def test_a_warning_worded_alike_for_many_falls_is_one_line():
     assert log.of("wong", "reset") == [
         "falls 1-3, 5: contact half-angle 52.2 deg passes 45 deg (runs: wong; reset)",
         "fall 2: density 1822.7 kg/m^3 is outside 1500-1800 kg/m^3 (runs: reset)"]
+
+
+def _figures_that_log_their_draws(log):
+    """Three small figures, each of which appends the drawing process's id to `log` when it is
+    drawn (as a file: a forked renderer's memory is its own)."""
+    from matplotlib.figure import Figure
+
+    figures = []
+    for index in range(3):
+        figure = Figure(figsize=(3, 2), layout="constrained")
+        axes = figure.subplots()
+        axes.plot(np.linspace(0, 1, 50), np.sin(np.linspace(0, 1, 50) * (index + 1)))
+        axes.set_title(f"figure {index}")
+
+        def note(_, path=log):
+            with open(path, "a") as file:
+                file.write(f"{os.getpid()}\n")
+
+        figure.canvas.mpl_connect("draw_event", note)
+        figures.append(figure)
+    return figures
+
+
+def _drawn_by(log):
+    return {int(line) for line in log.read_text().split()}
+
+
+@pytest.mark.skipif("fork" not in multiprocessing.get_all_start_methods()
+                    or available_cores() < 2, reason="renders here without fork and 2 cores")
+def test_figures_rendered_in_forked_processes_are_the_bytes_rendered_here(tmp_path,
+                                                                         monkeypatch):
+    """The report's figures are rendered in forked processes: those made the bytes (the draws
+    came from other processes) and they are the bytes this process renders of the same
+    figures (SVG's random ids and date fixed alike for both)."""
+    from softfall.report import png_bytes, rendered, svg_bytes
+
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "0")
+    log = tmp_path / "drawn"
+    figures = _figures_that_log_their_draws(log)
+    with matplotlib.rc_context({"svg.hashsalt": "softfall"}):
+        shared = rendered(figures)
+        assert os.getpid() not in _drawn_by(log) and len(_drawn_by(log)) >= 1
+        log.unlink()
+        here = [(png_bytes(figure), svg_bytes(figure)) for figure in figures]
+    assert _drawn_by(log) == {os.getpid()}
+    assert shared == here
+    assert all(png.startswith(b"\x89PNG") and b"<svg" in svg for png, svg in shared)
+
+
+def test_with_another_thread_running_the_figures_are_rendered_here(tmp_path):
+    """A fork copies only the calling thread (another's locks would stay held in the copy), so
+    with a second thread running (a notebook's, a progress bar's) the figures are rendered in
+    this process."""
+    from softfall.report import rendered
+
+    log = tmp_path / "drawn"
+    release = threading.Event()
+    waiting = threading.Thread(target=release.wait)
+    waiting.start()
+    try:
+        images = rendered(_figures_that_log_their_draws(log))
+    finally:
+        release.set()
+        waiting.join()
+    assert _drawn_by(log) == {os.getpid()} and len(images) == 3

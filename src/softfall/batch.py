@@ -201,14 +201,16 @@ def run_rows(rows, workers=None, chunk_size=None, progress=None):
         chosen = arc & (rows[:, fast.P["n"]] == n)
         nodes[chosen], weights[chosen] = fast.quadrature(n, "bekker-arc")
     falls = np.empty((count, width, len(fast.FALL_FIELDS)))  # rows past a case's falls: NaN later
-    summary = np.zeros((count, 7))
+    summary = np.zeros((count, len(fast.SUMMARY_FIELDS)))
+    samples = np.empty((count, 0, len(fast.SAMPLE_FIELDS)))  # (none kept)
     fast.load_engine()
     # the compiled kernel releases the GIL, so plain threads run chunks side by side
     pool = ThreadPoolExecutor(workers)
     try:
         running = {pool.submit(fast.simulate_rows, rows[low:low + chunk_size],
                                nodes[low:low + chunk_size], weights[low:low + chunk_size],
-                               falls[low:low + chunk_size], summary[low:low + chunk_size]):
+                               falls[low:low + chunk_size], summary[low:low + chunk_size],
+                               samples[low:low + chunk_size]):
                    min(chunk_size, count - low) for low in range(0, count, chunk_size)}
         done = 0
         for chunk in as_completed(running):
@@ -226,13 +228,14 @@ def batch_dataset(cases, falls, summary):
     import xarray as xr
 
     field = {name: index for index, name in enumerate(fast.FALL_FIELDS)}
-    recorded = summary[:, 0].astype(int)
+    outcome = dict(zip(fast.SUMMARY_FIELDS, summary.T, strict=True))
+    recorded = outcome["falls"].astype(int)
     in_run = np.arange(falls.shape[1])[None, :] < recorded[:, None]
     falls[~in_run] = np.nan  # (in place: a copy of each field took a quarter of a batch's time)
     values = {name: falls[:, :, index] for name, index in field.items()}
     start = values["work_soil_start"]
     end = np.where(np.arange(falls.shape[1])[None, :] + 1 < recorded[:, None],
-                   np.roll(start, -1, axis=1), summary[:, 5:6])
+                   np.roll(start, -1, axis=1), outcome["work_soil"][:, None])
     values["work_soil"] = np.where(in_run, end - start, np.nan)
     values["work_triangle"] = triangle_work(values["force_max"], values["sinkage_max"],
                                             values["sinkage_touch"])
@@ -246,17 +249,17 @@ def batch_dataset(cases, falls, summary):
                           {"units": "1" if unit == "-" else unit,
                            "long_name": LONG_NAMES[split_key(column)[0]]})
     data["falls"] = ("case", recorded)
-    data["termination"] = ("case", summary[:, 1].astype(np.int8),
+    data["termination"] = ("case", outcome["termination"].astype(np.int8),
                            {"flag_values": [0, 1, 2], "flag_meanings": " ".join(fast.TERMINATIONS)})
-    data["error"] = ("case", summary[:, 2].astype(np.int8),
+    data["error"] = ("case", outcome["error"].astype(np.int8),
                      {"flag_values": list(range(len(fast.ERRORS))),
                       "flag_meanings": " ".join(fast.ERRORS)})
-    data["warnings"] = ("case", summary[:, 3].astype(np.int8),
+    data["warnings"] = ("case", outcome["flags"].astype(np.int8),
                         {"flag_masks": [1, 2, 4, 8], "flag_meanings":
                          "contact_past_45_degrees density_law_extrapolated unloading_line_raised "
                          "cut_short_sinking"})
-    data["energy_residual"] = ("case", summary[:, 4], {"units": "1"})
-    data["work_damper"] = ("case", summary[:, 6], {"units": "J"})
+    data["energy_residual"] = ("case", outcome["energy_residual"], {"units": "1"})
+    data["work_damper"] = ("case", outcome["work_damper"], {"units": "J"})
     coords = {"case": np.arange(len(cases)), "fall": np.arange(1, falls.shape[1] + 1)}
     for column in cases.columns:
         coords[f"input_{column}"] = ("case", cases[column].to_numpy(), input_attrs(column))

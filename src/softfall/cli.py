@@ -269,8 +269,11 @@ def paper(scenario_path, out_dir, force):
 
     from .report import build_report
 
+    # (redrawn at each step, not by a thread: the report forks its figures' renderers, which
+    # it does only where no other thread runs)
     bar = Progress(TextColumn("{task.description:<40}"), BarColumn(), TimeElapsedColumn(),
-                   console=errors, transient=True, disable=not errors.is_terminal)
+                   console=errors, transient=True, disable=not errors.is_terminal,
+                   auto_refresh=False)
     task = bar.add_task("paper report", total=1.0)
 
     def start():  # once the inputs are checked: no progress is shown for a refusal
@@ -279,8 +282,8 @@ def paper(scenario_path, out_dir, force):
 
     try:
         report = build_report(scenario_path, out_dir, force=force, before_run=start,
-                              progress=lambda what, done: bar.update(task, completed=done,
-                                                                     description=what))
+                              progress=lambda what, done: bar.update(
+                                  task, completed=done, description=what, refresh=True))
     finally:
         bar.stop()
     console.print(f"wrote {report} (open it in a browser), {out_dir / 'report.md'}, and the "

@@ -24,8 +24,8 @@ What differs from the reference engine is only how the equations are solved:
   zeros of its jerk, a derivative of the suspension's oscillator, in closed form), cut at the
   acceleration's zero between them where the velocity might cross zero twice.
 
-One case is one call of :func:`simulate_case` on a row of parameters (:data:`PARAMETERS`);
-:func:`simulate_rows` runs many rows without the GIL, for threads to share out. The compiled
+The compiled engine's one entry point, :func:`simulate_rows`, runs rows of parameters
+(:data:`PARAMETERS`; one case is one row) without the GIL, for threads to share out. The compiled
 core is the package :mod:`softfall.engine`, in its parts; this module is its Python side:
 a scenario as a row, the checks before a run, its errors, and the result of one run.
 """
@@ -38,7 +38,7 @@ import time
 import numpy as np
 
 from .engine.contact import shortest_periods
-from .engine.driver import simulate_case, simulate_rows
+from .engine.driver import simulate_rows
 from .engine.layout import (  # noqa: F401 (the engine's layout, used through this module)
     BAD_ARRAYS,
     BEYOND_RADIUS,
@@ -49,11 +49,18 @@ from .engine.layout import (  # noqa: F401 (the engine's layout, used through th
     LINE_RAISED,
     MAX_STEPS,
     MEMORIES,
+    O_ERROR,
+    O_FALLS,
+    O_FLAGS,
+    O_NEEDED,
+    O_SAMPLES,
+    O_TERMINATION,
     PARAMETERS,
     SAMPLE_FIELDS,
     SINKAGE,
     SOIL_CHANGES,
     STEP_BUDGET,
+    SUMMARY_FIELDS,
     TERMINATIONS,
     WIDE_CONTACT_ERROR,
     P,
@@ -68,7 +75,7 @@ def engine_is_compiled() -> bool:
 
     from .engine.cache import is_cached
 
-    return bool(config.DISABLE_JIT) or (is_cached(simulate_rows) and is_cached(simulate_case))
+    return bool(config.DISABLE_JIT) or is_cached(simulate_rows)
 
 
 #: What a first run says while it compiles the engine.
@@ -113,9 +120,9 @@ def _load_engine(announce) -> None:
     row[P["t_end"]] = 1e-6
     nodes, weights = quadrature(scenario.soil.n, scenario.options.force_law)
     falls = np.empty((scenario.run.max_falls, len(FALL_FIELDS)))
-    simulate_rows(row[None, :], nodes[None, :], weights[None, :], falls[None], np.empty((1, 7)))
-    simulate_case(row, nodes, weights, falls, np.empty((0, len(SAMPLE_FIELDS))))
-    if compiling and announce:  # (the driver's two entry points were compiled by this run)
+    simulate_rows(row[None, :], nodes[None, :], weights[None, :], falls[None],
+                  np.empty((1, len(SUMMARY_FIELDS))), np.empty((1, 0, len(SAMPLE_FIELDS))))
+    if compiling and announce:  # (the driver's entry point was compiled by this run)
         announce(f"compiled in {time.perf_counter() - start:.0f} s")
 
 
@@ -210,18 +217,22 @@ def simulate_fast(scenario, samples: int = 4096):
     """The fast engine behind :func:`softfall.simulate` (``engine="fast"``)."""
     from .results import build_result
 
-    row = parameters_of(scenario)
-    check_run_lengths(row[None, :], lambda _: "run")
+    rows = parameters_of(scenario)[None, :]
+    check_run_lengths(rows, lambda _: "run")
     nodes, weights = quadrature(scenario.soil.n, scenario.options.force_law)
-    falls = np.full((scenario.run.max_falls, len(FALL_FIELDS)), np.nan)
+    falls = np.full((1, scenario.run.max_falls, len(FALL_FIELDS)), np.nan)
+    summary = np.empty((1, len(SUMMARY_FIELDS)))
     load_engine()
     while True:
-        buffer = np.empty((samples, len(SAMPLE_FIELDS)))
-        count, termination, error, flags, _, recorded, needed, *_ = simulate_case(
-            row, nodes, weights, falls, buffer)
+        buffer = np.empty((1, samples, len(SAMPLE_FIELDS)))
+        simulate_rows(rows, nodes[None, :], weights[None, :], falls, summary, buffer)
+        count, termination, error, flags, recorded, needed = (
+            int(summary[0, field]) for field in (O_FALLS, O_TERMINATION, O_ERROR, O_FLAGS,
+                                                 O_SAMPLES, O_NEEDED))
         if needed <= samples or error:
             break
         samples = needed + 16
+    falls, buffer = falls[0], buffer[0]
     raise_for(error, scenario, falls[:max(count, 1)])
     first = np.zeros((1, len(SAMPLE_FIELDS)))  # the state at first contact
     first[0, 3:5] = scenario.touch_speed

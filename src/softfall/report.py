@@ -12,6 +12,10 @@ self-contained HTML file, a Markdown version, and the data behind every figure a
 import datetime
 import hashlib
 import io
+import multiprocessing
+import signal
+import threading
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from importlib.metadata import version
 from pathlib import Path
@@ -167,6 +171,43 @@ def svg_bytes(figure) -> bytes:
     return buffer.getvalue()
 
 
+def _png_and_svg(figure) -> tuple[bytes, bytes]:
+    return png_bytes(figure), svg_bytes(figure)
+
+
+_SHARED_FIGURES: list = []  # the figures a forked renderer inherits (:func:`rendered`)
+
+
+def _render_shared(index: int) -> tuple[bytes, bytes]:
+    return _png_and_svg(_SHARED_FIGURES[index])
+
+
+def _ignore_interrupts() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # (the parent stops the report)
+
+
+def rendered(figures: list) -> list[tuple[bytes, bytes]]:
+    """Each figure as (PNG, SVG) bytes, in order. Rendering is most of a report's time (on
+    two cores, ~11 s of ~17 s), so where this process may fork (a POSIX system, no other
+    thread running: a fork copies only the calling thread) and has more than one core, the
+    figures are shared out over forked processes, which have them already; else they are
+    rendered here, one by one. A forked renderer ignores Ctrl-C: the report stops here."""
+    from .batch import available_cores
+
+    workers = min(available_cores(), len(figures))
+    if (workers < 2 or "fork" not in multiprocessing.get_all_start_methods()
+            or threading.active_count() > 1):
+        return [_png_and_svg(figure) for figure in figures]
+    _SHARED_FIGURES[:] = figures
+    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"),
+                               initializer=_ignore_interrupts)
+    try:
+        return list(pool.map(_render_shared, range(len(figures))))
+    finally:  # (on Ctrl-C, the figures not yet begun are dropped)
+        pool.shutdown(wait=True, cancel_futures=True)
+        _SHARED_FIGURES.clear()
+
+
 def stamp(scenario_path) -> str:
     digest = hashlib.sha256(Path(scenario_path).read_bytes()).hexdigest()
     when = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
@@ -204,18 +245,20 @@ def build_report(scenario_path, out_dir, *, force=False, heights=GRID_HEIGHTS,
     figures = draw_figures(study)
     figures["validation_scm_depth"] = plots.scm_depth(checks["traces"])
     advance("figures")
-    images = {stem: png_bytes(figure) for stem, (figure, _) in figures.items()}
+    images = dict(zip(figures, rendered([figure for figure, _ in figures.values()]),
+                      strict=True))
     sections, tables = sections_of(study, checks)
     warnings = density_warnings(study.runs.changing, "changing") + study.log.of(
         *study.log.entries)
     title = "softfall: the paper's figures, tables and claims, reproduced and validated"
     label = stamp(scenario_path)
-    files = {html_path: render_html(sections, images, title, label, warnings).encode(),
+    pngs = {stem: png for stem, (png, _) in images.items()}
+    files = {html_path: render_html(sections, pngs, title, label, warnings).encode(),
              markdown_path: render_markdown(sections, title, label, warnings).encode()}
-    for stem, (figure, data) in figures.items():
-        files[out_dir / "figures" / f"{stem}.png"] = images[stem]
-        files[out_dir / "figures" / f"{stem}.svg"] = svg_bytes(figure)
-        files[out_dir / "figures" / f"{stem}.csv"] = data.to_csv(index=False).encode()
+    for stem, (_, data) in figures.items():
+        folder = out_dir / "figures"
+        files[folder / f"{stem}.png"], files[folder / f"{stem}.svg"] = images[stem]
+        files[folder / f"{stem}.csv"] = data.to_csv(index=False).encode()
     for name, table in tables.items():
         files[out_dir / "tables" / f"{name}.csv"] = table.to_csv(index=False).encode()
     write_set({path: lambda target, content=content: Path(target).write_bytes(content)

@@ -4,7 +4,8 @@ A case's whole state is two arrays (softfall.engine.layout): its record `state` 
 time, fall, soil, surface and Wong's line, counters, energy audit) and its state vector `y`;
 the stages work in a workspace beside them. :func:`start_case` sets them at first contact;
 :func:`advance` carries the case through one stage (:mod:`softfall.engine.stages`), which
-leaves the next stage in the record; :func:`run_case` advances until the stage is DONE.
+leaves the next stage in the record; :func:`run_case` advances until the stage is DONE;
+:func:`simulate_rows` runs rows of cases.
 """
 
 import math
@@ -22,6 +23,16 @@ from .layout import (
     ELASTIC,
     EXTRAPOLATED,
     FALL_FIELDS,
+    INLINED,
+    O_ERROR,
+    O_FALLS,
+    O_FLAGS,
+    O_NEEDED,
+    O_RESIDUAL,
+    O_SAMPLES,
+    O_TERMINATION,
+    O_WORK_DAMPER,
+    O_WORK_SOIL,
     PARAMETERS,
     S_AUDIT_DEVIATION,
     S_AUDIT_LARGEST,
@@ -41,6 +52,7 @@ from .layout import (
     SINKAGE,
     STATE_SIZE,
     STEP_FRACTION,
+    SUMMARY_FIELDS,
     TABLE,
     VECTOR,
     W_ATOL,
@@ -71,7 +83,7 @@ def start_case(p, falls, state, y, work):
     state[S_COUNT] = 1
 
 
-@njit(**CALLED)
+@njit(**INLINED)  # (a call of its own would be compiled, and linked, once more)
 def advance(p, nodes, weights, falls, samples, state, y, work):
     """Carry a case through its current stage, to the next (or DONE)."""
     stage = int(state[S_STAGE])
@@ -86,51 +98,41 @@ def advance(p, nodes, weights, falls, samples, state, y, work):
 
 
 @njit(**CALLED)
-def run_case(p, nodes, weights, falls, samples, state, y, work):
+def run_case(p, nodes, weights, falls, samples, state, y, work, outcome):
     """Run one case in the given state record, state vector and workspace, advancing it until
-    its stage is DONE; see :func:`simulate_case` for what it fills and returns. (Without numba's
-    reference counts, which cost an atomic operation for each array at each of the forty or so
-    stages of a case.)"""
+    its stage is DONE; fills `falls`, `samples` and `outcome` (SUMMARY_FIELDS) as
+    :func:`simulate_rows` says. (Without numba's reference counts, which cost an atomic
+    operation for each array at each of the forty or so stages of a case.)"""
+    outcome[:] = 0.0
     if min(int(p[22]), falls.shape[0]) < 1 or falls.shape[1] < len(FALL_FIELDS):
-        return 0, 0, BAD_ARRAYS, 0, 0.0, 0, 0, 0.0, 0.0
+        outcome[O_ERROR] = BAD_ARRAYS
+        return
     start_case(p, falls, state, y, work)
     while state[S_STAGE] != DONE:
         advance(p, nodes, weights, falls, samples, state, y, work)
-    return (int(state[S_COUNT]), int(state[S_TERMINATION]), int(state[S_ERROR]),
-            int(state[S_FLAGS]), state[S_AUDIT_DEVIATION] / state[S_AUDIT_LARGEST],
-            int(state[S_SAMPLES]), int(state[S_NEEDED]), y[4], y[5])
+    outcome[O_FALLS], outcome[O_TERMINATION] = state[S_COUNT], state[S_TERMINATION]
+    outcome[O_ERROR], outcome[O_FLAGS] = state[S_ERROR], state[S_FLAGS]
+    outcome[O_RESIDUAL] = state[S_AUDIT_DEVIATION] / state[S_AUDIT_LARGEST]
+    outcome[O_SAMPLES], outcome[O_NEEDED] = state[S_SAMPLES], state[S_NEEDED]
+    outcome[O_WORK_SOIL], outcome[O_WORK_DAMPER] = y[4], y[5]
 
 
 @njit(**COMPILED)
-def simulate_case(p, nodes, weights, falls, samples):
-    """Run one case; fills `falls` (max_falls x len(FALL_FIELDS)) and, if it has rows,
-    `samples` (rows x len(SAMPLE_FIELDS)).
-
-    Returns ``(falls recorded, termination code, error code, warning flags, energy residual,
-    samples recorded, samples needed, soil work and damper work at the end)``. The run's
-    table must hold its falls: it never writes outside it, whatever the row says.
-    """
-    state, y, work = np.empty(STATE_SIZE), np.empty(6), np.empty((WORK_ROWS, 6))
-    return run_case(p, nodes, weights, falls, samples, state, y, work)
-
-
-@njit(**COMPILED)
-def simulate_rows(parameters, nodes, weights, falls, summary):
+def simulate_rows(parameters, nodes, weights, falls, summary, samples):
     """Run every row of `parameters` in turn, without the GIL (so that threads run rows side by
-    side), in one state record, state vector and workspace; fills the first rows of each case
-    in `falls` (cases x max_falls x fields; one row a fall, as many as ``summary[case, 0]``,
-    the rest left as they were) and `summary` (cases x 7: falls, termination, error, flags,
-    residual, soil work and damper work at the end)."""
+    side), in one state record, state vector and workspace: the engine's one entry point, for
+    one case as for many (each compiled entry point holds a copy of the whole engine). Fills the
+    first rows of each case in `falls` (cases x max_falls x fields; one row a fall, as many as
+    ``summary[case, 0]``, the rest left as they were), its samples in `samples` (cases x rows x
+    SAMPLE_FIELDS; of no rows: none) and `summary` (cases x SUMMARY_FIELDS)."""
     cases = parameters.shape[0]
     if (parameters.shape[1] < len(PARAMETERS) or nodes.shape[0] < cases
             or weights.shape[0] < cases or nodes.shape[1] != weights.shape[1]
-            or falls.shape[0] < cases or summary.shape[0] < cases or summary.shape[1] < 7):
+            or falls.shape[0] < cases or summary.shape[0] < cases
+            or summary.shape[1] < len(SUMMARY_FIELDS) or samples.shape[0] < cases
+            or (samples.shape[1] > 0 and samples.shape[2] < len(SAMPLE_FIELDS))):
         raise ValueError("simulate_rows: the arrays do not fit the parameter rows")
-    empty = np.empty((0, len(SAMPLE_FIELDS)))
     state, y, work = np.empty(STATE_SIZE), np.empty(6), np.empty((WORK_ROWS, 6))
     for case in range(cases):
-        result = run_case(parameters[case], nodes[case], weights[case], falls[case], empty,
-                          state, y, work)
-        summary[case, 0], summary[case, 1], summary[case, 2] = result[0], result[1], result[2]
-        summary[case, 3], summary[case, 4], summary[case, 5] = result[3], result[4], result[7]
-        summary[case, 6] = result[8]
+        run_case(parameters[case], nodes[case], weights[case], falls[case], samples[case],
+                 state, y, work, summary[case])

@@ -34,6 +34,12 @@ FALL_FIELDS = (
 SAMPLE_FIELDS = ("time", "z_s", "z_us", "v_s", "v_us", "soil_force", "sinkage", "stage",
                  "fall", "soil_work", "damper_work", "impact")
 
+#: What a run of a case gives beside its falls and samples, a row of floats each.
+SUMMARY_FIELDS = ("falls", "termination", "error", "flags", "energy_residual",
+                  "samples_recorded", "samples_needed", "work_soil", "work_damper")
+(O_FALLS, O_TERMINATION, O_ERROR, O_FLAGS, O_RESIDUAL, O_SAMPLES, O_NEEDED, O_WORK_SOIL,
+ O_WORK_DAMPER) = range(9)
+
 TERMINATIONS = ("t_end", "max_falls", "rest")
 T_END, MAX_FALLS, REST = 0, 1, 2  # codes of TERMINATIONS
 #: Error codes of a case (0: none). "step_budget": the run took more than MAX_STEPS steps and
