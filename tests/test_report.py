@@ -1,9 +1,12 @@
 """The paper report: builds on a reduced scenario, all fifteen figures, valid images, warnings
 shown, claims whose tests can tell holds from does-not-hold."""
 
+import json
 import multiprocessing
 import os
 import re
+import subprocess
+import sys
 import threading
 import xml.etree.ElementTree as ElementTree
 from dataclasses import replace
@@ -214,11 +217,14 @@ def test_a_warning_worded_alike_for_many_falls_is_one_line():
         "fall 2: density 1822.7 kg/m^3 is outside 1500-1800 kg/m^3 (runs: reset)"]
 
 
-def _figures_that_log_their_draws(log):
-    """Three small figures, each of which appends the drawing process's id to `log` when it is
-    drawn (as a file: a forked renderer's memory is its own)."""
-    from matplotlib.figure import Figure
+FIGURES_THAT_LOG_THEIR_DRAWS = """
+import os
+import numpy as np
+from matplotlib.figure import Figure
 
+def figures_that_log_their_draws(log):
+    # three small figures, each of which appends the drawing process's id to `log` when it is
+    # drawn (a file: a forked renderer's memory is its own)
     figures = []
     for index in range(3):
         figure = Figure(figsize=(3, 2), layout="constrained")
@@ -228,37 +234,49 @@ def _figures_that_log_their_draws(log):
 
         def note(_, path=log):
             with open(path, "a") as file:
-                file.write(f"{os.getpid()}\n")
+                file.write(f"{os.getpid()}\\n")
 
         figure.canvas.mpl_connect("draw_event", note)
         figures.append(figure)
     return figures
 
 
-def _drawn_by(log):
-    return {int(line) for line in log.read_text().split()}
+def drawn_by(log):
+    with open(log) as file:
+        return sorted({int(line) for line in file.read().split()})
+"""
 
 
 @pytest.mark.skipif("fork" not in multiprocessing.get_all_start_methods()
                     or available_cores() < 2, reason="renders here without fork and 2 cores")
-def test_figures_rendered_in_forked_processes_are_the_bytes_rendered_here(tmp_path,
-                                                                         monkeypatch):
+def test_figures_rendered_in_forked_processes_are_the_bytes_rendered_here(tmp_path):
     """The report's figures are rendered in forked processes: those made the bytes (the draws
-    came from other processes) and they are the bytes this process renders of the same
-    figures (SVG's random ids and date fixed alike for both)."""
-    from softfall.report import png_bytes, rendered, svg_bytes
-
-    monkeypatch.setenv("SOURCE_DATE_EPOCH", "0")
-    log = tmp_path / "drawn"
-    figures = _figures_that_log_their_draws(log)
-    with matplotlib.rc_context({"svg.hashsalt": "softfall"}):
-        shared = rendered(figures)
-        assert os.getpid() not in _drawn_by(log) and len(_drawn_by(log)) >= 1
-        log.unlink()
-        here = [(png_bytes(figure), svg_bytes(figure)) for figure in figures]
-    assert _drawn_by(log) == {os.getpid()}
-    assert shared == here
-    assert all(png.startswith(b"\x89PNG") and b"<svg" in svg for png, svg in shared)
+    came from other processes) and they are the bytes the process itself renders of the same
+    figures (SVG's random ids and date fixed alike for both). In a fresh process, where only
+    its main thread runs, as in the command line (the test process has threads of its own)."""
+    code = FIGURES_THAT_LOG_THEIR_DRAWS + f"""
+import json, matplotlib, threading
+from softfall.report import png_bytes, rendered, svg_bytes
+log = {str(tmp_path / "drawn")!r}
+figures = figures_that_log_their_draws(log)
+threads = threading.active_count()
+with matplotlib.rc_context({{"svg.hashsalt": "softfall"}}):
+    shared = rendered(figures)
+    forked = drawn_by(log)
+    os.remove(log)
+    here = [(png_bytes(figure), svg_bytes(figure)) for figure in figures]
+valid = all(png.startswith(b"\\x89PNG") and b"<svg" in svg for png, svg in shared)
+print(json.dumps({{"me": os.getpid(), "threads": threads, "forked": forked,
+                  "here": drawn_by(log), "same": shared == here, "valid": valid}}))
+"""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300, env=dict(os.environ, SOURCE_DATE_EPOCH="0"))
+    assert done.returncode == 0, done.stderr
+    seen = json.loads(done.stdout)
+    assert seen["threads"] == 1
+    assert seen["forked"] and seen["me"] not in seen["forked"]
+    assert seen["here"] == [seen["me"]]
+    assert seen["same"] and seen["valid"]
 
 
 def test_with_another_thread_running_the_figures_are_rendered_here(tmp_path):
@@ -267,13 +285,15 @@ def test_with_another_thread_running_the_figures_are_rendered_here(tmp_path):
     this process."""
     from softfall.report import rendered
 
-    log = tmp_path / "drawn"
+    helpers = {}
+    exec(FIGURES_THAT_LOG_THEIR_DRAWS, helpers)
+    log = str(tmp_path / "drawn")
     release = threading.Event()
     waiting = threading.Thread(target=release.wait)
     waiting.start()
     try:
-        images = rendered(_figures_that_log_their_draws(log))
+        images = rendered(helpers["figures_that_log_their_draws"](log))
     finally:
         release.set()
         waiting.join()
-    assert _drawn_by(log) == {os.getpid()} and len(images) == 3
+    assert helpers["drawn_by"](log) == [os.getpid()] and len(images) == 3
