@@ -136,6 +136,7 @@ def main():
         parameters_of,
         quadrature,
         simulate_rows,
+        workspace,
     )
     from softfall.sweep import load_sweep
 
@@ -158,9 +159,10 @@ def main():
                                                                 scenario.options.force_law))
         falls = np.full((1, scenario.run.max_falls, len(FALL_FIELDS)), np.nan)
         summary, empty = np.empty((1, len(SUMMARY_FIELDS))), np.empty((1, 0, len(SAMPLE_FIELDS)))
+        space = workspace()
         reference, core, whole = timed(
             [(lambda: simulate(scenario, engine="reference"), 1),  # noqa: B023
-             (lambda: simulate_rows(rows, nodes, weights, falls, summary, empty),  # noqa: B023
+             (lambda: simulate_rows(rows, nodes, weights, falls, summary, empty, *space),  # noqa: B023
               60),
              (lambda: simulate(scenario), 6)], rounds=5)  # noqa: B023
         errors = [worst_error(simulate(scenario, engine=engine).falls, truth)

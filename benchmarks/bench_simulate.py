@@ -46,6 +46,7 @@ def main() -> None:
         parameters_of,
         quadrature,
         simulate_rows,
+        workspace,
     )
 
     scenario = load_scenario(EXAMPLES / "paper.toml")
@@ -55,6 +56,7 @@ def main() -> None:
                                                             scenario.options.force_law))
     falls = np.full((1, scenario.run.max_falls, len(FALL_FIELDS)), np.nan)
     summary, samples = np.empty((1, len(SUMMARY_FIELDS))), np.empty((1, 4096, len(SAMPLE_FIELDS)))
+    space = workspace()
 
     def all_tables():
         run = simulate(scenario)
@@ -62,7 +64,7 @@ def main() -> None:
 
     times = in_turns({
         "simulate()": lambda: simulate(scenario),
-        "engine": lambda: simulate_rows(rows, nodes, weights, falls, summary, samples),
+        "engine": lambda: simulate_rows(rows, nodes, weights, falls, summary, samples, *space),
         "simulate() + .falls": lambda: simulate(scenario).falls,
         "simulate() + all tables": all_tables,
     })

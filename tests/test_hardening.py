@@ -81,14 +81,16 @@ def test_the_kernel_never_writes_past_the_arrays_it_is_given():
             table = memory[:size].reshape(1, rows, len(fast.FALL_FIELDS))
             summary = np.zeros((1, len(fast.SUMMARY_FIELDS)))
             no_samples = np.empty((1, 0, len(fast.SAMPLE_FIELDS)))
-            fast.simulate_rows(given[None], nodes, weights, table, summary, no_samples)
+            fast.simulate_rows(given[None], nodes, weights, table, summary, no_samples,
+                               *fast.workspace())
             assert np.all(memory[size:] == 7.0), "wrote past the table"
             codes.append(int(summary[0, 2]))
         narrow = np.empty((1, 8, len(fast.SAMPLE_FIELDS) - 1))
         for shape, samples in (((1, 5), no_samples), ((2, len(fast.PARAMETERS)), no_samples),
                                ((1, len(fast.PARAMETERS)), narrow)):  # too few parameters,
             try:                                           # rows, or sample fields
-                fast.simulate_rows(np.ones(shape), nodes, weights, table, summary, samples)
+                fast.simulate_rows(np.ones(shape), nodes, weights, table, summary, samples,
+                                   *fast.workspace())
             except ValueError:
                 codes.append(-1)
         print(*codes)
@@ -126,7 +128,7 @@ def test_a_run_does_not_depend_on_t_end_beyond_its_end(damping_ratio, drop_heigh
     falls = np.full((4, 5, len(fast.FALL_FIELDS)), np.nan)
     summary = np.zeros((4, len(fast.SUMMARY_FIELDS)))
     fast.simulate_rows(rows, np.zeros((4, 24)), np.zeros((4, 24)), falls, summary,
-                       np.empty((4, 0, len(fast.SAMPLE_FIELDS))))
+                       np.empty((4, 0, len(fast.SAMPLE_FIELDS))), *fast.workspace())
     assert list(summary[:, 1]) == [fast.TERMINATIONS.index(termination)] * 4
     assert list(summary[:, 2]) == [0] * 4
     assert summary[0, 0] >= 2  # a flight, and a touch after it

@@ -210,7 +210,7 @@ def run_rows(rows, workers=None, chunk_size=None, progress=None):
         running = {pool.submit(fast.simulate_rows, rows[low:low + chunk_size],
                                nodes[low:low + chunk_size], weights[low:low + chunk_size],
                                falls[low:low + chunk_size], summary[low:low + chunk_size],
-                               samples[low:low + chunk_size]):
+                               samples[low:low + chunk_size], *fast.workspace()):
                    min(chunk_size, count - low) for low in range(0, count, chunk_size)}
         done = 0
         for chunk in as_completed(running):

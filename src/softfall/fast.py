@@ -59,10 +59,12 @@ from .engine.layout import (  # noqa: F401 (the engine's layout, used through th
     SAMPLE_FIELDS,
     SINKAGE,
     SOIL_CHANGES,
+    STATE_SIZE,
     STEP_BUDGET,
     SUMMARY_FIELDS,
     TERMINATIONS,
     WIDE_CONTACT_ERROR,
+    WORK_ROWS,
     P,
 )
 
@@ -121,9 +123,16 @@ def _load_engine(announce) -> None:
     nodes, weights = quadrature(scenario.soil.n, scenario.options.force_law)
     falls = np.empty((scenario.run.max_falls, len(FALL_FIELDS)))
     simulate_rows(row[None, :], nodes[None, :], weights[None, :], falls[None],
-                  np.empty((1, len(SUMMARY_FIELDS))), np.empty((1, 0, len(SAMPLE_FIELDS))))
+                  np.empty((1, len(SUMMARY_FIELDS))), np.empty((1, 0, len(SAMPLE_FIELDS))),
+                  *workspace())
     if compiling and announce:  # (the driver's entry point was compiled by this run)
         announce(f"compiled in {time.perf_counter() - start:.0f} s")
+
+
+def workspace() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A running case's state record, state vector and workspace, for :func:`simulate_rows`
+    (one set a thread; each case of a call starts them anew)."""
+    return np.empty(STATE_SIZE), np.empty(6), np.empty((WORK_ROWS, 6))
 
 
 def quadrature(n: float, law: str):
@@ -225,7 +234,8 @@ def simulate_fast(scenario, samples: int = 4096):
     load_engine()
     while True:
         buffer = np.empty((1, samples, len(SAMPLE_FIELDS)))
-        simulate_rows(rows, nodes[None, :], weights[None, :], falls, summary, buffer)
+        simulate_rows(rows, nodes[None, :], weights[None, :], falls, summary, buffer,
+                      *workspace())
         count, termination, error, flags, recorded, needed = (
             int(summary[0, field]) for field in (O_FALLS, O_TERMINATION, O_ERROR, O_FLAGS,
                                                  O_SAMPLES, O_NEEDED))

@@ -10,14 +10,12 @@ leaves the next stage in the record; :func:`run_case` advances until the stage i
 
 import math
 
-import numpy as np
 from numba import njit
 
 from .contact import shortest_period, soil_of_fall, store_soil
 from .layout import (
     BAD_ARRAYS,
     CALLED,
-    COMPILED,
     DONE,
     DWELL,
     ELASTIC,
@@ -97,12 +95,11 @@ def advance(p, nodes, weights, falls, samples, state, y, work):
         flight_stage(p, nodes, weights, falls, samples, state, y, work)
 
 
-@njit(**CALLED)
+@njit(**INLINED)  # (into simulate_rows: one function fewer to compile and link)
 def run_case(p, nodes, weights, falls, samples, state, y, work, outcome):
     """Run one case in the given state record, state vector and workspace, advancing it until
     its stage is DONE; fills `falls`, `samples` and `outcome` (SUMMARY_FIELDS) as
-    :func:`simulate_rows` says. (Without numba's reference counts, which cost an atomic
-    operation for each array at each of the forty or so stages of a case.)"""
+    :func:`simulate_rows` says."""
     outcome[:] = 0.0
     if min(int(p[22]), falls.shape[0]) < 1 or falls.shape[1] < len(FALL_FIELDS):
         outcome[O_ERROR] = BAD_ARRAYS
@@ -117,22 +114,25 @@ def run_case(p, nodes, weights, falls, samples, state, y, work, outcome):
     outcome[O_WORK_SOIL], outcome[O_WORK_DAMPER] = y[4], y[5]
 
 
-@njit(**COMPILED)
-def simulate_rows(parameters, nodes, weights, falls, summary, samples):
+@njit(**CALLED)
+def simulate_rows(parameters, nodes, weights, falls, summary, samples, state, y, work):
     """Run every row of `parameters` in turn, without the GIL (so that threads run rows side by
-    side), in one state record, state vector and workspace: the engine's one entry point, for
-    one case as for many (each compiled entry point holds a copy of the whole engine). Fills the
-    first rows of each case in `falls` (cases x max_falls x fields; one row a fall, as many as
-    ``summary[case, 0]``, the rest left as they were), its samples in `samples` (cases x rows x
-    SAMPLE_FIELDS; of no rows: none) and `summary` (cases x SUMMARY_FIELDS)."""
+    side), in one state record, state vector and workspace (:func:`softfall.fast.workspace`;
+    a thread's own): the engine's one entry point, for one case as for many (each compiled
+    entry point holds a copy of the whole engine). Fills the first rows of each case in `falls`
+    (cases x max_falls x fields; one row a fall, as many as ``summary[case, 0]``, the rest left
+    as they were), its samples in `samples` (cases x rows x SAMPLE_FIELDS; of no rows: none)
+    and `summary` (cases x SUMMARY_FIELDS). (Without numba's reference counts, which cost an
+    atomic operation for each array at each of the forty or so stages of a case.)"""
     cases = parameters.shape[0]
     if (parameters.shape[1] < len(PARAMETERS) or nodes.shape[0] < cases
             or weights.shape[0] < cases or nodes.shape[1] != weights.shape[1]
             or falls.shape[0] < cases or summary.shape[0] < cases
             or summary.shape[1] < len(SUMMARY_FIELDS) or samples.shape[0] < cases
-            or (samples.shape[1] > 0 and samples.shape[2] < len(SAMPLE_FIELDS))):
+            or (samples.shape[1] > 0 and samples.shape[2] < len(SAMPLE_FIELDS))
+            or state.shape[0] < STATE_SIZE or y.shape[0] < 6 or work.shape[0] < WORK_ROWS
+            or work.shape[1] < 6):
         raise ValueError("simulate_rows: the arrays do not fit the parameter rows")
-    state, y, work = np.empty(STATE_SIZE), np.empty(6), np.empty((WORK_ROWS, 6))
     for case in range(cases):
         run_case(parameters[case], nodes[case], weights[case], falls[case], samples[case],
                  state, y, work, summary[case])
