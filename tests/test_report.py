@@ -7,7 +7,6 @@ import os
 import re
 import subprocess
 import sys
-import threading
 import xml.etree.ElementTree as ElementTree
 from dataclasses import replace
 from types import SimpleNamespace
@@ -282,18 +281,48 @@ print(json.dumps({{"me": os.getpid(), "threads": threads, "forked": forked,
 def test_with_another_thread_running_the_figures_are_rendered_here(tmp_path):
     """A fork copies only the calling thread (another's locks would stay held in the copy), so
     with a second thread running (a notebook's, a progress bar's) the figures are rendered in
-    this process."""
-    from softfall.report import rendered
+    the process itself (a fresh one, whose only other thread is the one started here)."""
+    code = FIGURES_THAT_LOG_THEIR_DRAWS + f"""
+import json, threading
+from softfall.report import rendered
+log = {str(tmp_path / "drawn")!r}
+release = threading.Event()
+waiting = threading.Thread(target=release.wait)
+waiting.start()
+images = rendered(figures_that_log_their_draws(log))
+threads = threading.active_count()
+release.set()
+waiting.join()
+print(json.dumps({{"me": os.getpid(), "threads": threads, "here": drawn_by(log),
+                  "images": len(images)}}))
+"""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0, done.stderr
+    seen = json.loads(done.stdout)
+    assert seen["threads"] == 2 and seen["here"] == [seen["me"]] and seen["images"] == 3
 
-    helpers = {}
-    exec(FIGURES_THAT_LOG_THEIR_DRAWS, helpers)
-    log = str(tmp_path / "drawn")
-    release = threading.Event()
-    waiting = threading.Thread(target=release.wait)
-    waiting.start()
-    try:
-        images = rendered(helpers["figures_that_log_their_draws"](log))
-    finally:
-        release.set()
-        waiting.join()
-    assert helpers["drawn_by"](log) == [os.getpid()] and len(images) == 3
+
+@pytest.mark.skipif("fork" not in multiprocessing.get_all_start_methods()
+                    or available_cores() < 2, reason="renders here without fork and 2 cores")
+def test_a_renderer_that_dies_leaves_the_figures_to_the_process_itself(tmp_path):
+    """A renderer killed midway (out of memory, say) breaks the pool: the figures are then
+    rendered in the process itself (which drew too, beside the renderer that died), and the
+    report goes on."""
+    code = FIGURES_THAT_LOG_THEIR_DRAWS + f"""
+import json
+from softfall.report import rendered
+me = os.getpid()
+log = {str(tmp_path / "drawn")!r}
+figures = figures_that_log_their_draws(log)
+figures[1].canvas.mpl_connect("draw_event", lambda _: os.getpid() != me and os._exit(9))
+images = rendered(figures)
+print(json.dumps({{"me": me, "drawn": drawn_by(log), "images": len(images),
+                  "valid": all(png.startswith(b"\\x89PNG") for png, _ in images)}}))
+"""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0, done.stderr
+    seen = json.loads(done.stdout)
+    assert seen["me"] in seen["drawn"] and len(seen["drawn"]) >= 2
+    assert seen["images"] == 3 and seen["valid"]

@@ -14,8 +14,10 @@ import hashlib
 import io
 import multiprocessing
 import signal
+import sys
 import threading
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, replace
 from importlib.metadata import version
 from pathlib import Path
@@ -183,26 +185,37 @@ def _render_shared(index: int) -> tuple[bytes, bytes]:
 
 
 def _ignore_interrupts() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # (the parent stops the report)
+    """A renderer's start: it ignores Ctrl-C (the report stops in its parent), which its
+    parent held for it across the fork."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
 
 def rendered(figures: list) -> list[tuple[bytes, bytes]]:
     """Each figure as (PNG, SVG) bytes, in order. Rendering is most of a report's time (on
-    two cores, ~11 s of ~17 s), so where this process may fork (a POSIX system, no other
-    thread running: a fork copies only the calling thread) and has more than one core, the
-    figures are shared out over forked processes, which have them already; else they are
-    rendered here, one by one. A forked renderer ignores Ctrl-C: the report stops here."""
+    two cores, ~11 s of ~17 s), so on Linux with more than one core and no other thread
+    running (a fork copies only the calling thread, and another's locks would stay held in
+    the copy) the figures are shared out over forked processes, which have them already; else,
+    or if a renderer dies, they are rendered here, one by one. A renderer ignores Ctrl-C (the
+    report stops here): Ctrl-C is held from before the forks until each ignores it, so that a
+    terminal's Ctrl-C, which reaches them all, never finds one still taking it."""
     from .batch import available_cores
 
     workers = min(available_cores(), len(figures))
-    if (workers < 2 or "fork" not in multiprocessing.get_all_start_methods()
-            or threading.active_count() > 1):
+    if workers < 2 or sys.platform != "linux" or threading.active_count() > 1:
         return [_png_and_svg(figure) for figure in figures]
     _SHARED_FIGURES[:] = figures
     pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"),
                                initializer=_ignore_interrupts)
     try:
-        return list(pool.map(_render_shared, range(len(figures))))
+        held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:  # (the pool forks its renderers at the first task)
+            images = pool.map(_render_shared, range(len(figures)))
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, held)
+        return list(images)
+    except BrokenProcessPool:
+        return [_png_and_svg(figure) for figure in figures]
     finally:  # (on Ctrl-C, the figures not yet begun are dropped)
         pool.shutdown(wait=True, cancel_futures=True)
         _SHARED_FIGURES.clear()

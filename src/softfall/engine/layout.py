@@ -76,18 +76,18 @@ WORK_ROWS = 42
 #: rounding instead of two, where the CPU has it): each stage of a step waits on the last, and
 #: this shortens the wait (~9% a case).
 COMPILED = dict(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
-#: The stages and the helpers they call at each step or piece run without numba's reference
-#: counting: they allocate nothing (the case's arrays are made once, by the driver), and every
+#: The engine runs without numba's reference counting, its entry point included: it allocates
+#: nothing (a case's arrays and workspace come from its caller, softfall.fast), and every
 #: array passed to a function otherwise costs an atomic reference count at each call, a third
-#: of a run's time. Each is compiled once and called; LLVM inlines the small ones where they
-#: are used. (Only what allocates keeps COMPILED: the driver's entry points, which call the
-#: rest.)
+#: of a run's time. Each function is compiled once and called; LLVM inlines the small ones
+#: where they are used.
 CALLED = dict(COMPILED, _nrt=False)
 #: The hot path is inlined by numba itself (a step's right-hand side with its force law, the
 #: dense output, the events and samples of each step): as calls, each would pass its arrays
 #: field by field (a case ~7% slower). Inlining more costs compile time for nothing: numba
 #: types every inlined copy anew (the closed forms, events and stage helpers inlined too made
-#: the compile ~6 s longer).
+#: the compile ~6 s longer). Where a function is called once, inlining it saves compile time
+#: instead: the driver's loop, inlined into its entry point, is linked and optimised once.
 INLINED = dict(COMPILED, inline="always")
 #: The array types of the engine (C-contiguous vectors and tables of float64), for the
 #: argument types its compile plan gives (softfall.engine.cache.parts).
