@@ -129,15 +129,7 @@ def with_rtol(scenario, rtol):
 def main():
     from softfall import load_scenario, simulate
     from softfall.batch import available_cores, simulate_many
-    from softfall.fast import (
-        FALL_FIELDS,
-        SAMPLE_FIELDS,
-        SUMMARY_FIELDS,
-        parameters_of,
-        quadrature,
-        simulate_rows,
-        workspace,
-    )
+    from softfall.fast import case_arrays, simulate_rows
     from softfall.sweep import load_sweep
 
     with tempfile.TemporaryDirectory() as empty:
@@ -154,16 +146,10 @@ def main():
           f"{'ratio':>6}  {'accuracy: reference':>20} {'fast':>8}")
     for rtol in (1e-8, 1e-9, 1e-10):
         scenario = with_rtol(base, rtol)
-        rows = parameters_of(scenario)[None, :]
-        nodes, weights = (rule[None, :] for rule in quadrature(scenario.soil.n,
-                                                                scenario.options.force_law))
-        falls = np.full((1, scenario.run.max_falls, len(FALL_FIELDS)), np.nan)
-        summary, empty = np.empty((1, len(SUMMARY_FIELDS))), np.empty((1, 0, len(SAMPLE_FIELDS)))
-        space = workspace()
+        arrays = case_arrays(scenario)
         reference, core, whole = timed(
             [(lambda: simulate(scenario, engine="reference"), 1),  # noqa: B023
-             (lambda: simulate_rows(rows, nodes, weights, falls, summary, empty, *space),  # noqa: B023
-              60),
+             (lambda: simulate_rows(*arrays), 60),  # noqa: B023
              (lambda: simulate(scenario), 6)], rounds=5)  # noqa: B023
         errors = [worst_error(simulate(scenario, engine=engine).falls, truth)
                   for engine in ("reference", "fast")]

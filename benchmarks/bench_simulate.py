@@ -19,8 +19,6 @@ import time
 import warnings
 from pathlib import Path
 
-import numpy as np
-
 warnings.simplefilter("ignore")
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
@@ -39,24 +37,11 @@ def in_turns(functions: dict, rounds: int = 40, calls: int = 25) -> dict:
 
 def main() -> None:
     from softfall import load_scenario, simulate
-    from softfall.fast import (
-        FALL_FIELDS,
-        SAMPLE_FIELDS,
-        SUMMARY_FIELDS,
-        parameters_of,
-        quadrature,
-        simulate_rows,
-        workspace,
-    )
+    from softfall.fast import case_arrays, simulate_rows
 
     scenario = load_scenario(EXAMPLES / "paper.toml")
     result = simulate(scenario)  # compiles or loads the engine
-    rows = parameters_of(scenario)[None, :]
-    nodes, weights = (rule[None, :] for rule in quadrature(scenario.soil.n,
-                                                            scenario.options.force_law))
-    falls = np.full((1, scenario.run.max_falls, len(FALL_FIELDS)), np.nan)
-    summary, samples = np.empty((1, len(SUMMARY_FIELDS))), np.empty((1, 4096, len(SAMPLE_FIELDS)))
-    space = workspace()
+    arrays = case_arrays(scenario, 4096)
 
     def all_tables():
         run = simulate(scenario)
@@ -64,7 +49,7 @@ def main() -> None:
 
     times = in_turns({
         "simulate()": lambda: simulate(scenario),
-        "engine": lambda: simulate_rows(rows, nodes, weights, falls, summary, samples, *space),
+        "engine": lambda: simulate_rows(*arrays),
         "simulate() + .falls": lambda: simulate(scenario).falls,
         "simulate() + all tables": all_tables,
     })

@@ -117,16 +117,23 @@ def _load_engine(announce) -> None:
             announce(COMPILING)
         start = time.perf_counter()
         compile_stages()
-    scenario = load_scenario(Path(__file__).parent / "data" / "scenarios" / "paper.toml")
-    row = parameters_of(scenario)
-    row[P["t_end"]] = 1e-6
-    nodes, weights = quadrature(scenario.soil.n, scenario.options.force_law)
-    falls = np.empty((scenario.run.max_falls, len(FALL_FIELDS)))
-    simulate_rows(row[None, :], nodes[None, :], weights[None, :], falls[None],
-                  np.empty((1, len(SUMMARY_FIELDS))), np.empty((1, 0, len(SAMPLE_FIELDS))),
-                  *workspace())
+    arrays = case_arrays(load_scenario(Path(__file__).parent / "data" / "scenarios" /
+                                       "paper.toml"))
+    arrays[0][0, P["t_end"]] = 1e-6
+    simulate_rows(*arrays)
     if compiling and announce:  # (the driver's entry point was compiled by this run)
         announce(f"compiled in {time.perf_counter() - start:.0f} s")
+
+
+def case_arrays(scenario, samples: int = 0) -> tuple[np.ndarray, ...]:
+    """The arguments of :func:`simulate_rows` for one scenario: its parameter row, its
+    quadrature, a per-fall table (of NaN), a summary, a table of `samples` samples and a
+    workspace."""
+    nodes, weights = quadrature(scenario.soil.n, scenario.options.force_law)
+    return (parameters_of(scenario)[None, :], nodes[None, :], weights[None, :],
+            np.full((1, scenario.run.max_falls, len(FALL_FIELDS)), np.nan),
+            np.empty((1, len(SUMMARY_FIELDS))), np.empty((1, samples, len(SAMPLE_FIELDS))),
+            *workspace())
 
 
 def workspace() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -226,22 +233,18 @@ def simulate_fast(scenario, samples: int = 4096):
     """The fast engine behind :func:`softfall.simulate` (``engine="fast"``)."""
     from .results import build_result
 
-    rows = parameters_of(scenario)[None, :]
+    rows, nodes, weights, falls, summary, buffer, *space = case_arrays(scenario, samples)
     check_run_lengths(rows, lambda _: "run")
-    nodes, weights = quadrature(scenario.soil.n, scenario.options.force_law)
-    falls = np.full((1, scenario.run.max_falls, len(FALL_FIELDS)), np.nan)
-    summary = np.empty((1, len(SUMMARY_FIELDS)))
     load_engine()
     while True:
-        buffer = np.empty((1, samples, len(SAMPLE_FIELDS)))
-        simulate_rows(rows, nodes[None, :], weights[None, :], falls, summary, buffer,
-                      *workspace())
+        simulate_rows(rows, nodes, weights, falls, summary, buffer, *space)
         count, termination, error, flags, recorded, needed = (
             int(summary[0, field]) for field in (O_FALLS, O_TERMINATION, O_ERROR, O_FLAGS,
                                                  O_SAMPLES, O_NEEDED))
         if needed <= samples or error:
             break
         samples = needed + 16
+        buffer = np.empty((1, samples, len(SAMPLE_FIELDS)))
     falls, buffer = falls[0], buffer[0]
     raise_for(error, scenario, falls[:max(count, 1)])
     first = np.zeros((1, len(SAMPLE_FIELDS)))  # the state at first contact
