@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import html
 import json
+import math
 import os
 from dataclasses import asdict
 from functools import cached_property
@@ -375,20 +376,22 @@ def fall_warnings(scenario, falls) -> list[tuple[str, type[Warning]]]:
 
     options, radius = scenario.options, scenario.wheel.radius
     low, high = DENSITY_LAW_RANGE
-    density = np.asarray(falls["density"], dtype=float)
-    angles = contact_half_angle(np.minimum(np.asarray(falls["sinkage_max"], dtype=float),
-                                           radius), radius)
-    outside = (options.soil_change == "density-law") & ~((low <= density) & (density <= high))
-    wide = (options.force_law in TRIANGULAR_LAWS) & (angles > TRIANGULAR_VALID_ANGLE)
+    by_law = options.soil_change == "density-law"
+    deepest = np.asarray(falls["sinkage_max"], dtype=float)
+    angles = (contact_half_angle(np.minimum(deepest, radius), radius).tolist()
+              if options.force_law in TRIANGULAR_LAWS else [0.0] * len(deepest))
     found: list[tuple[str, type[Warning]]] = []
-    for index in np.flatnonzero(outside | wide):
-        fall = int(falls["fall"][index])
-        if outside[index]:
-            found.append((f"fall {fall}: density {density[index]:.1f} kg/m^3 is outside "
+    # (as floats, one fall at a time: a run has a few falls, and numpy's calls on arrays of a
+    # few values took a tenth of simulate()'s own time)
+    for fall, density, angle in zip(np.asarray(falls["fall"]).tolist(),
+                                    np.asarray(falls["density"], dtype=float).tolist(), angles,
+                                    strict=True):
+        if by_law and not low <= density <= high:
+            found.append((f"fall {int(fall)}: density {density:.1f} kg/m^3 is outside "
                           f"{low:g}-{high:g} kg/m^3, the range taken for the density law "
                           "(Eqs. 13-14): its moduli are an extrapolation", ExtrapolationWarning))
-        if wide[index]:
-            found.append((f"fall {fall}: contact half-angle {np.degrees(angles[index]):.1f} deg "
+        if angle > TRIANGULAR_VALID_ANGLE:
+            found.append((f"fall {int(fall)}: contact half-angle {math.degrees(angle):.1f} deg "
                           f"passes 45 deg, where the {options.force_law!r} law stops holding; "
                           "'bekker-arc' holds to the wheel's radius", ContactAngleWarning))
     return found
