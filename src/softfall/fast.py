@@ -67,6 +67,11 @@ from .engine.layout import (  # noqa: F401 (the engine's layout, used through th
     WORK_ROWS,
     P,
 )
+from .errors import CutShortWarning, SoftfallInputError, UnloadingLineWarning
+from .results import build_result, cut_short_message, unloading_line_message
+from .rules import MAX_PERIODS, check_damper_steps, check_run_length, damper_too_strong
+from .scenario import numeric_fields
+from .wheel_force import ARC_QUADRATURE_NODES, beyond_radius, contact_half_angle, jacobi_rule
 
 
 def engine_is_compiled() -> bool:
@@ -144,8 +149,6 @@ def workspace() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def quadrature(n: float, law: str):
     """Gauss-Jacobi nodes and weights for the arc law (zeros of length 1 for the others)."""
-    from .wheel_force import ARC_QUADRATURE_NODES, jacobi_rule
-
     if law != "bekker-arc":
         return np.zeros(ARC_QUADRATURE_NODES), np.zeros(ARC_QUADRATURE_NODES)
     return jacobi_rule(float(n), ARC_QUADRATURE_NODES)
@@ -153,8 +156,6 @@ def quadrature(n: float, law: str):
 
 def parameters_of(scenario) -> np.ndarray:
     """A scenario as one row of :data:`PARAMETERS`."""
-    from .scenario import numeric_fields
-
     options = scenario.options
     values = {name: np.nan if value is None else value
               for name, (_, value) in numeric_fields(scenario).items() if name in P}
@@ -171,8 +172,6 @@ def check_run_lengths(rows: np.ndarray, where) -> None:
     """Refuse, before any run starts, a row whose ``t_end`` spans more than
     :data:`softfall.rules.MAX_PERIODS` of its shortest natural period, or whose damper would
     need too many steps (:func:`softfall.rules.check_damper_steps`); `where(i)` names row i."""
-    from .rules import MAX_PERIODS, check_damper_steps, check_run_length, damper_too_strong
-
     periods = np.empty(len(rows))
     shortest_periods(rows, periods)
     t_end = rows[:, P["t_end"]]
@@ -194,9 +193,6 @@ def _flag_warnings(flags: int, scenario, count: int) -> list:
     """``(message, category)`` of the warnings a run's flags tell that its per-fall table does
     not (the others come from the table: :func:`softfall.results.fall_warnings`); `count`: its
     falls."""
-    from .errors import CutShortWarning, UnloadingLineWarning
-    from .results import cut_short_message, unloading_line_message
-
     found = []
     if flags & LINE_RAISED:
         found.append((unloading_line_message(scenario.soil.name), UnloadingLineWarning))
@@ -208,9 +204,6 @@ def _flag_warnings(flags: int, scenario, count: int) -> list:
 def raise_for(error: int, scenario, falls) -> None:
     """Raise the clear error a run's error code stands for (`falls`: its per-fall records, the
     last the fall it stopped in), worded as the reference engine words it."""
-    from .errors import SoftfallInputError
-    from .wheel_force import beyond_radius, contact_half_angle
-
     if error == BEYOND_RADIUS:
         raise beyond_radius(scenario.wheel.radius, scenario.wheel.radius)
     if error == WIDE_CONTACT_ERROR:
@@ -231,8 +224,6 @@ def raise_for(error: int, scenario, falls) -> None:
 
 def simulate_fast(scenario, samples: int = 4096):
     """The fast engine behind :func:`softfall.simulate` (``engine="fast"``)."""
-    from .results import build_result
-
     rows, nodes, weights, falls, summary, buffer, *space = case_arrays(scenario, samples)
     check_run_lengths(rows, lambda _: "run")
     load_engine()

@@ -17,14 +17,16 @@ from dataclasses import asdict
 from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING
+from warnings import warn
 
 import numpy as np
 import pandas as pd
 
-from .equations import triangle_work
-from .errors import SoftfallInputError
+from .equations import DENSITY_LAW_RANGE, triangle_work
+from .errors import ContactAngleWarning, ExtrapolationWarning, SoftfallInputError
 from .outputs import prepare_outputs, write_set
 from .units import split_key
+from .wheel_force import TRIANGULAR_LAWS, TRIANGULAR_VALID_ANGLE, contact_half_angle
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -370,10 +372,6 @@ def fall_warnings(scenario, falls) -> list[tuple[str, type[Warning]]]:
     ``fall``, ``density`` and ``sinkage_max`` to one value per fall), so that both engines word
     them alike: a density outside the density law's range (Eqs. 13-14), and a contact
     half-angle past 45 degrees under a triangular law, each with its fall and value."""
-    from .errors import ContactAngleWarning, ExtrapolationWarning
-    from .soil_change import DENSITY_LAW_RANGE
-    from .wheel_force import TRIANGULAR_LAWS, TRIANGULAR_VALID_ANGLE, contact_half_angle
-
     options, radius = scenario.options, scenario.wheel.radius
     low, high = DENSITY_LAW_RANGE
     by_law = options.soil_change == "density-law"
@@ -408,8 +406,6 @@ def build_result(scenario, samples, falls, termination, warned, engine):
     :func:`fall_warnings` are added, and all are emitted (as Python warnings, pointing at the
     caller of :func:`softfall.simulate`) and kept. The tables are built when first read.
     """
-    import warnings
-
     if isinstance(samples, pd.DataFrame):
         samples = _samples_of_frame(samples)
     _refuse_overflow(samples)
@@ -417,7 +413,7 @@ def build_result(scenario, samples, falls, termination, warned, engine):
         falls = {key: frame.to_numpy() for key, frame in pd.DataFrame(falls).items()}
     found = fall_warnings(scenario, falls) + list(warned)
     for message, category in found:
-        warnings.warn(message, category, stacklevel=4)
+        warn(message, category, stacklevel=4)
     return SimulationResult._of_records(EngineRecords(scenario, samples, falls), termination,
                                         [message for message, _ in found], engine)
 
