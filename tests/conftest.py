@@ -11,7 +11,8 @@ from helpers import EXAMPLES
 def pytest_configure(config):
     """Compile the fast engine (if its cache is cold) in a process of its own before the suite,
     as a first run does (in two processes at once): every process of the suite, this one too,
-    then loads it from the disk cache, and no test's time includes the compile. If that fails
+    then loads it from the disk cache, and no test's time includes the compile (with
+    pytest-xdist, the controller's compile is done before its workers start). If that fails
     (the bundled paper scenario it runs is rejected, say), the tests say what is wrong."""
     warm_up = subprocess.run([sys.executable, "-c",
                               "import softfall.fast as f; f.load_engine()"])
