@@ -14,6 +14,8 @@ def pytest_configure(config):
     then loads it from the disk cache, and no test's time includes the compile (with
     pytest-xdist, the controller's compile is done before its workers start). If that fails
     (the bundled paper scenario it runs is rejected, say), the tests say what is wrong."""
+    if hasattr(config, "workerinput"):  # a pytest-xdist worker: the controller has done it
+        return
     warm_up = subprocess.run([sys.executable, "-c",
                               "import softfall.fast as f; f.load_engine()"])
     if warm_up.returncode != 0:

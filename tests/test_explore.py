@@ -51,7 +51,7 @@ def test_explore_refuses_a_bad_scenario_in_one_line(tmp_path):
     bad.write_text((EXAMPLES / "paper.toml").read_text().replace('"width [m]" = 0.15',
                                                                   '"width [m]" = -0.15'))
     run = subprocess.run([sys.executable, "-m", "softfall", "explore", str(bad), "--no-browser",
-                          "--port", str(_free_port())], capture_output=True, text=True,
+                          "--port", "0"], capture_output=True, text=True,
                          timeout=STARTUP)
     assert run.returncode == 2
     assert "wheel.width [m] = -0.15: must be > 0" in run.stderr
@@ -59,10 +59,11 @@ def test_explore_refuses_a_bad_scenario_in_one_line(tmp_path):
 
 
 def explore(*options):
-    """``softfall explore`` of the paper scenario, no browser, with `options`: the finished
-    process (stdout and stderr as text)."""
+    """``softfall explore`` of the paper scenario, no browser, on any free port unless
+    `options` give one: the finished process (stdout and stderr as text)."""
     return subprocess.run([sys.executable, "-m", "softfall", "explore",
-                           str(EXAMPLES / "paper.toml"), "--no-browser", *options],
+                           str(EXAMPLES / "paper.toml"), "--no-browser", "--port", "0",
+                           *options],
                           capture_output=True, text=True, timeout=STARTUP)
 
 
@@ -125,12 +126,6 @@ if BROWSER_MISSING and os.environ.get("CI"):  # CI must run them, not skip them
 browser_test = pytest.mark.skipif(BROWSER_MISSING is not None, reason=BROWSER_MISSING or "")
 
 
-def _free_port() -> int:
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
-
-
 def _answers(url: str) -> bool:
     try:
         with urllib.request.urlopen(url, timeout=5) as response:
@@ -148,18 +143,21 @@ def paper_case():
 
 @pytest.fixture(scope="module")
 def server(paper_case, tmp_path_factory):
-    port = _free_port()
-    log = (tmp_path_factory.mktemp("explore") / "server.log").open("w")
+    # (on port 0, the port it names: a port probed free here could be taken by another
+    # process, another test worker's say, before the server binds it)
+    log_path = tmp_path_factory.mktemp("explore") / "server.log"
+    log = log_path.open("w")
     process = subprocess.Popen(
         [sys.executable, "-m", "softfall", "explore", str(EXAMPLES / "paper.toml"),
-         "--port", str(port), "--no-browser"], stdout=log, stderr=subprocess.STDOUT)
-    url = f"http://127.0.0.1:{port}/"
-    deadline = time.monotonic() + STARTUP
-    while not _answers(url):
+         "--port", "0", "--no-browser"], stdout=log, stderr=subprocess.STDOUT)
+    url, deadline = None, time.monotonic() + STARTUP
+    while url is None or not _answers(url):
         if process.poll() is not None or time.monotonic() > deadline:
             process.kill()
             pytest.fail(f"softfall explore did not start; see {log.name}")
         time.sleep(0.5)
+        named = re.search(r"http://127\.0\.0\.1:\d+/", log_path.read_text())
+        url = named[0] if named else None
     yield url
     process.terminate()
     process.wait(timeout=30)
