@@ -34,6 +34,7 @@ import math
 import sys
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -70,7 +71,7 @@ from .engine.layout import (  # noqa: F401 (the engine's layout, used through th
 from .errors import CutShortWarning, SoftfallInputError, UnloadingLineWarning
 from .results import build_result, cut_short_message, unloading_line_message
 from .rules import MAX_PERIODS, check_damper_steps, check_run_length, damper_too_strong
-from .scenario import numeric_fields
+from .scenario import load_scenario, numeric_fields
 from .wheel_force import ARC_QUADRATURE_NODES, beyond_radius, contact_half_angle, jacobi_rule
 
 
@@ -111,10 +112,7 @@ def load_engine(announce=_to_stderr) -> None:
 
 
 def _load_engine(announce) -> None:
-    from pathlib import Path
-
     from .engine.cache import compile_stages
-    from .scenario import load_scenario
 
     compiling = not engine_is_compiled()
     if compiling:
