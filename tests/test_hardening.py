@@ -20,7 +20,7 @@ from hypothesis import strategies as st
 
 import softfall
 from softfall import fast
-from softfall.batch import NUMERIC
+from softfall.batch import NUMERIC, available_cores
 from softfall.cli import main
 from softfall.errors import SoftfallInputError
 from softfall.outputs import InterruptedAfterWriting, write_set
@@ -169,15 +169,25 @@ LONG_SWEEP = ('scenario = "paper.toml"\n[axes]\n'
               "suspension_damping = { start = 0.0, stop = 400.0, num = 500 }\n")
 
 
-def _started(out, command, wait):
-    """Wait until `command` computes: the paper report `wait` seconds; a sweep until its store
-    is laid out (its cases then stream into it), and `wait` seconds more."""
+def _started(process, out, command, wait):
+    """Wait until `command` computes: the paper report until it has used `wait` seconds of
+    CPU (its imports take under half of that; on a busy machine they may take longer than
+    `wait` of wall time); a sweep until its store is laid out (its cases then stream into
+    it), and `wait` seconds more."""
+    deadline = time.monotonic() + 120
     if command == "sweep":
-        deadline = time.monotonic() + 120
         while not (out / "sweep.zarr" / "chunk_complete").exists():
             assert time.monotonic() < deadline, "the sweep's store never appeared"
             time.sleep(0.05)
-    time.sleep(wait)
+        time.sleep(wait)
+        return
+    ticks = os.sysconf("SC_CLK_TCK")
+    while True:  # (utime and stime, fields 14 and 15 of /proc/PID/stat, in clock ticks)
+        fields = Path(f"/proc/{process.pid}/stat").read_text().rsplit(")", 1)[1].split()
+        if (int(fields[11]) + int(fields[12])) / ticks >= wait:
+            return
+        assert time.monotonic() < deadline and process.poll() is None, "it never computed"
+        time.sleep(0.05)
 
 
 @pytest.mark.parametrize("command, wait", [("sweep", 2.0), ("paper", 4.0)])
@@ -193,7 +203,7 @@ def test_ctrl_c_stops_a_long_command_within_seconds_and_leaves_nothing(tmp_path,
     arguments = {"sweep": ["sweep", str(tmp_path / "spec.toml")], "paper": ["paper"]}[command]
     process = subprocess.Popen([sys.executable, "-m", "softfall", *arguments, "--out", str(out)],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    _started(out, command, wait)
+    _started(process, out, command, wait)
     assert process.poll() is None, "the command ended before it could be interrupted"
     sent = time.monotonic()
     process.send_signal(signal.SIGINT)
@@ -247,6 +257,45 @@ def test_ctrl_c_at_the_terminal_while_the_figures_render_stops_the_report_cleanl
     assert stderr.splitlines() == ["interrupted: stopped; no output was written"], stderr
     assert not out.exists() or not any(out.iterdir())
     assert not [child for child in renderers if Path(f"/proc/{child}").exists()]
+
+
+#: Renders 8 figures of ~1 s each (PNG and SVG) and Ctrl-Cs itself 1 s in, as the renderers
+#: work; prints the renderers' exit codes and how many children are left. (In a process of its
+#: own: the figures are shared out over forks only where no other thread runs, and pytest-xdist
+#: runs one beside its tests.)
+RENDERING_INTERRUPTED = """
+import multiprocessing, signal
+import matplotlib; matplotlib.use("Agg")
+import matplotlib.pyplot as plt, numpy as np
+from softfall.report import rendered
+figures = []
+for seed in range(8):
+    figure, axes = plt.subplots()
+    axes.scatter(*np.random.default_rng(seed).random((2, 20_000)), s=4)
+    figures.append(figure)
+renderers = []
+def ctrl_c(*_):
+    renderers.extend(multiprocessing.active_children())
+    raise KeyboardInterrupt
+signal.signal(signal.SIGALRM, ctrl_c)
+signal.setitimer(signal.ITIMER_REAL, 1.0)
+try:
+    rendered(figures)
+    print("finished")
+except KeyboardInterrupt:
+    print([renderer.exitcode for renderer in renderers], len(multiprocessing.active_children()))
+"""
+
+
+@pytest.mark.skipif(sys.platform != "linux" or available_cores() < 2,
+                    reason="the figures render in forked processes on Linux with 2 cores")
+def test_a_ctrl_c_while_the_figures_render_stops_the_renderers_at_once():
+    """The renderers are stopped (SIGTERM) at a Ctrl-C of the report, not waited for through
+    the figures they have begun and queued (seconds on a busy machine), and none is left."""
+    done = subprocess.run([sys.executable, "-c", RENDERING_INTERRUPTED], capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split("\n")[0] == f"[{-signal.SIGTERM}, {-signal.SIGTERM}] 0", done.stdout
 
 
 def test_an_interrupted_set_leaves_no_file_under_its_final_name(tmp_path):

@@ -198,13 +198,16 @@ def rendered(figures: list) -> list[tuple[bytes, bytes]]:
     the copy) the figures are shared out over forked processes, which have them already; else,
     or if a renderer dies, they are rendered here, one by one. A renderer ignores Ctrl-C (the
     report stops here): Ctrl-C is held from before the forks until each ignores it, so that a
-    terminal's Ctrl-C, which reaches them all, never finds one still taking it."""
+    terminal's Ctrl-C, which reaches them all, never finds one still taking it. On Ctrl-C the
+    renderers are stopped at once (they hold nothing but figures), rather than waited for
+    through the figures they have begun and queued: seconds on a busy machine."""
     from .batch import available_cores
 
     workers = min(available_cores(), len(figures))
     if workers < 2 or sys.platform != "linux" or threading.active_count() > 1:
         return [_png_and_svg(figure) for figure in figures]
     _SHARED_FIGURES[:] = figures
+    others = multiprocessing.active_children()  # (the caller's own, left alone on Ctrl-C)
     pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"),
                                initializer=_ignore_interrupts)
     try:
@@ -216,6 +219,10 @@ def rendered(figures: list) -> list[tuple[bytes, bytes]]:
         return list(images)
     except BrokenProcessPool:
         return [_png_and_svg(figure) for figure in figures]
+    except KeyboardInterrupt:
+        for renderer in set(multiprocessing.active_children()) - set(others):
+            renderer.terminate()
+        raise
     finally:  # (on Ctrl-C, the figures not yet begun are dropped)
         pool.shutdown(wait=True, cancel_futures=True)
         _SHARED_FIGURES.clear()
