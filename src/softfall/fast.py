@@ -71,7 +71,7 @@ from .engine.layout import (  # noqa: F401 (the engine's layout, used through th
 from .errors import CutShortWarning, SoftfallInputError, UnloadingLineWarning
 from .results import build_result, cut_short_message, unloading_line_message
 from .rules import MAX_PERIODS, check_damper_steps, check_run_length, damper_too_strong
-from .scenario import load_scenario, numeric_fields
+from .scenario import load_scenario, numeric_values
 from .wheel_force import ARC_QUADRATURE_NODES, beyond_radius, contact_half_angle, jacobi_rule
 
 
@@ -155,8 +155,7 @@ def quadrature(n: float, law: str):
 def parameters_of(scenario) -> np.ndarray:
     """A scenario as one row of :data:`PARAMETERS`."""
     options = scenario.options
-    values = {name: np.nan if value is None else value
-              for name, (_, value) in numeric_fields(scenario).items() if name in P}
+    values = numeric_values(scenario)  # (None, a soil field not given, becomes NaN)
     values.update(
         force_law=LAWS.index(options.force_law), memory=MEMORIES.index(options.memory),
         soil_change=SOIL_CHANGES.index(options.soil_change),
@@ -172,17 +171,16 @@ def check_run_lengths(rows: np.ndarray, where) -> None:
     need too many steps (:func:`softfall.rules.check_damper_steps`); `where(i)` names row i."""
     periods = np.empty(len(rows))
     shortest_periods(rows, periods)
-    t_end = rows[:, P["t_end"]]
-    with np.errstate(invalid="ignore"):
-        bad = ~(t_end <= MAX_PERIODS * periods)
-    if bad.any():
-        index = int(np.argmax(bad))
+    t_end, m_s, m_us, damping = (rows[:, P[name]] for name in (
+        "t_end", "sprung_mass", "unsprung_mass", "suspension_damping"))
+    with np.errstate(invalid="ignore", over="ignore"):  # (a period NaN, a product past 1e308)
+        too_long = ~(t_end <= MAX_PERIODS * periods)
+        too_strong = damper_too_strong(t_end, m_s, m_us, damping)
+    if too_long.any():
+        index = int(np.argmax(too_long))
         check_run_length(where(index), float(t_end[index]), float(periods[index]))
-    m_s, m_us, damping = rows[:, P["sprung_mass"]], rows[:, P["unsprung_mass"]], \
-        rows[:, P["suspension_damping"]]
-    bad = damper_too_strong(t_end, m_s, m_us, damping)
-    if bad.any():
-        index = int(np.argmax(bad))
+    if too_strong.any():
+        index = int(np.argmax(too_strong))
         check_damper_steps(where(index), float(t_end[index]), float(m_s[index]),
                            float(m_us[index]), float(damping[index]))
 
@@ -221,25 +219,25 @@ def raise_for(error: int, scenario, falls) -> None:
 
 
 def simulate_fast(scenario, samples: int = 4096):
-    """The fast engine behind :func:`softfall.simulate` (``engine="fast"``)."""
-    rows, nodes, weights, falls, summary, buffer, *space = case_arrays(scenario, samples)
+    """The fast engine behind :func:`softfall.simulate` (``engine="fast"``). Its samples are
+    recorded after a first row, the state at first contact, which the engine does not record."""
+    rows, nodes, weights, falls, summary, buffer, *space = case_arrays(scenario, samples + 1)
     check_run_lengths(rows, lambda _: "run")
     load_engine()
     while True:
-        simulate_rows(rows, nodes, weights, falls, summary, buffer, *space)
+        simulate_rows(rows, nodes, weights, falls, summary, buffer[:, 1:], *space)
         count, termination, error, flags, recorded, needed = (
             int(summary[0, field]) for field in (O_FALLS, O_TERMINATION, O_ERROR, O_FLAGS,
                                                  O_SAMPLES, O_NEEDED))
         if needed <= samples or error:
             break
         samples = needed + 16
-        buffer = np.empty((1, samples, len(SAMPLE_FIELDS)))
-    falls, buffer = falls[0], buffer[0]
+        buffer = np.empty((1, samples + 1, len(SAMPLE_FIELDS)))
+    falls, data = falls[0], buffer[0, :recorded + 1]
     raise_for(error, scenario, falls[:max(count, 1)])
-    first = np.zeros((1, len(SAMPLE_FIELDS)))  # the state at first contact
-    first[0, 3:5] = scenario.touch_speed
-    first[0, 7:9] = SINKAGE, 1
-    data = np.vstack([first, buffer[:recorded]])
+    data[0] = 0.0  # the state at first contact
+    data[0, 3:5] = scenario.touch_speed
+    data[0, 7:9] = SINKAGE, 1
     return build_result(scenario, dict(zip(SAMPLE_FIELDS, data.T, strict=True)),
                         dict(zip(FALL_FIELDS, falls[:count].T, strict=True)),
                         TERMINATIONS[termination], _flag_warnings(flags, scenario, count), "fast")

@@ -147,26 +147,29 @@ def check_run_length(where: str, t_end: float, shortest_period: float) -> None:
             "wheel heavier")
 
 
-def damper_too_strong(t_end, sprung_mass, unsprung_mass, damping) -> np.ndarray:
+def damper_too_strong(t_end, sprung_mass, unsprung_mass, damping):
     """Where a damper is so strong that a run to `t_end` [s] needs more than :data:`MAX_STEPS`
     steps even at an explicit integrator's largest stable one: the suspension's relative motion
     relaxes with the time constant mu/c (mu the reduced mass [kg], c the damping [N s/m]), and
-    each step is at most :data:`STABLE_STEP` of it. (Of arrays, or of one case's numbers.)"""
-    with np.errstate(invalid="ignore", over="ignore"):
-        return ~(np.asarray(t_end) * damping
-                 <= MAX_STEPS * STABLE_STEP * reduced_mass(sprung_mass, unsprung_mass))
+    each step is at most :data:`STABLE_STEP` of it. Of one case's floats, or of arrays, all
+    finite (as the rules make them): a product past floating point's range is inf and still
+    compares right, which numpy warns of (run it under ``np.errstate(over="ignore")``) and
+    Python's floats do not."""
+    return t_end * damping > MAX_STEPS * STABLE_STEP * reduced_mass(sprung_mass, unsprung_mass)
 
 
 def reduced_mass(sprung_mass, unsprung_mass):
     """m_s m_us / (m_s + m_us) [kg], as 1 / (1/m_s + 1/m_us): no overflow for m_s ~ 1e308."""
-    return 1.0 / (1.0 / np.asarray(sprung_mass) + 1.0 / np.asarray(unsprung_mass))
+    return 1.0 / (1.0 / sprung_mass + 1.0 / unsprung_mass)
 
 
 def check_damper_steps(where: str, t_end: float, sprung_mass: float, unsprung_mass: float,
                        damping: float) -> None:
     """Refuse a damper too strong for a run to `t_end` (:func:`damper_too_strong`)."""
+    t_end, sprung_mass, unsprung_mass, damping = (float(value) for value in (
+        t_end, sprung_mass, unsprung_mass, damping))  # (Python's floats: no overflow warned)
     if damper_too_strong(t_end, sprung_mass, unsprung_mass, damping):
-        constant = float(reduced_mass(sprung_mass, unsprung_mass)) / damping
+        constant = reduced_mass(sprung_mass, unsprung_mass) / damping
         raise SoftfallInputError(
             f"{where}: suspension_damping = {damping:g} N s/m relaxes the suspension in "
             f"mu/c = {constant:.3g} s; a run to t_end = {t_end:g} s would take more than "

@@ -8,6 +8,7 @@ import difflib
 import math
 import os
 from dataclasses import dataclass, field
+from operator import attrgetter
 from pathlib import Path
 
 from .equations import STANDARD_GRAVITY, bearing_modulus
@@ -116,16 +117,13 @@ def numeric_fields(scenario: Scenario) -> dict[str, tuple[str, float | None]]:
     """Every number of `scenario` in SI, by its quantity's name (the engines' parameter names,
     :data:`softfall.rules.RULES`): ``{name: (field as a scenario file names it, value)}``;
     None where an optional soil field is not given."""
-    rover, soil = scenario.rover, scenario.soil
-    fields = {name: (f"rover.{name}", getattr(rover, name)) for name in _ROVER}
-    fields.update({name: (f"wheel.{name}", getattr(scenario.wheel, name)) for name in _WHEEL})
-    fields["drop_height"] = ("drop.height", scenario.drop_height)
-    fields["gravity"] = ("environment.gravity", scenario.gravity)
-    fields.update({name: (f"soil.{name}", getattr(soil, name)) for name in SOIL_QUANTITIES})
-    fields["slip"] = ("model.slip", scenario.options.slip)
-    fields.update({name: (f"run.{name}", getattr(scenario.run, name))
-                   for name in ("t_end", "rtol", "max_falls")})
-    return fields
+    return {name: (field_name, get(scenario)) for name, (field_name, get) in _NUMBERS.items()}
+
+
+def numeric_values(scenario: Scenario) -> dict[str, float | None]:
+    """:func:`numeric_fields` without the fields' names: ``{name: value}`` (the fast engine's
+    parameter row is made of these at every run)."""
+    return {name: get(scenario) for name, (_, get) in _NUMBERS.items()}
 
 
 def check_scenario(scenario: Scenario) -> None:
@@ -180,6 +178,17 @@ _DROP = {"height": ("length", "drop_height")}
 _ENVIRONMENT = {"gravity": ("acceleration", "gravity")}
 _MODEL = {"slip": ("dimensionless", "slip")}
 _RUN = {"t_end": ("time", "t_end"), "rtol": ("dimensionless", "rtol")}
+#: Every number of a scenario by its quantity's name: (its field as a scenario file names it,
+#: how to get it from a Scenario).
+_NUMBERS = {
+    **{name: (f"rover.{name}", attrgetter(f"rover.{name}")) for name in _ROVER},
+    **{name: (f"wheel.{name}", attrgetter(f"wheel.{name}")) for name in _WHEEL},
+    "drop_height": ("drop.height", attrgetter("drop_height")),
+    "gravity": ("environment.gravity", attrgetter("gravity")),
+    **{name: (f"soil.{name}", attrgetter(f"soil.{name}")) for name in SOIL_QUANTITIES},
+    "slip": ("model.slip", attrgetter("options.slip")),
+    **{name: (f"run.{name}", attrgetter(f"run.{name}")) for name in ("t_end", "rtol", "max_falls")},
+}
 _SECTIONS = ("name", "description", "rover", "wheel", "soil", "drop", "environment", "model",
              "run")
 
