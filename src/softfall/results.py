@@ -283,6 +283,19 @@ SERIES_COLUMNS = {"time": "time [s]", "z_s": "z_s [m]", "z_us": "z_us [m]", "v_s
 STAGE_NAMES = np.array([None, *(STAGES[code] for code in sorted(STAGES))], dtype=object)
 
 
+def table(columns: dict) -> pd.DataFrame:
+    """A DataFrame of `columns` (label: array, in order), its float columns put in it as one
+    array and the few others inserted: pandas builds a frame of a dict column by column (the
+    per-fall table of 25 columns in 1.3-1.5 times the time, the energy's of 9 in 1.4-1.5)."""
+    columns = {label: np.asarray(values) for label, values in columns.items()}
+    floats = [label for label, values in columns.items() if values.dtype == np.float64]
+    frame = pd.DataFrame(np.column_stack([columns[label] for label in floats]), columns=floats)
+    for position, (label, values) in enumerate(columns.items()):
+        if values.dtype != np.float64:
+            frame.insert(position, label, values)
+    return frame
+
+
 class EngineRecords:
     """What an engine recorded, as arrays, and the result's tables built from them.
 
@@ -309,12 +322,14 @@ class EngineRecords:
                    "work_soil": work_soil, "work_triangle": work_triangle,
                    "work_ratio": work_ratio,
                    "dwell_time": falls["dwell_end"] - falls["dwell_start"]}
-        return pd.DataFrame({label: columns[name] for name, label in FALL_COLUMNS.items()})
+        return table({label: columns[name] for name, label in FALL_COLUMNS.items()})
 
     def timeseries_table(self) -> pd.DataFrame:
         samples = self.samples
         columns = {**samples, "stage": STAGE_NAMES[samples["stage"].astype(int)],
                    "fall": samples["fall"].astype(int)}
+        # (a dict: two of its nine columns are not floats, which table() would insert one by
+        # one, in more time than it saves)
         return pd.DataFrame({label: columns[name] for name, label in SERIES_COLUMNS.items()})
 
     @cached_property
@@ -345,7 +360,7 @@ class EngineRecords:
                     "residual [-]": (total - initial) / scale}
 
     def energy_table(self) -> pd.DataFrame:
-        return pd.DataFrame(self.energy_terms)
+        return table(self.energy_terms)
 
     @property
     def energy_residual(self) -> float:
