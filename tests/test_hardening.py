@@ -259,17 +259,18 @@ def test_ctrl_c_at_the_terminal_while_the_figures_render_stops_the_report_cleanl
     assert not [child for child in renderers if Path(f"/proc/{child}").exists()]
 
 
-#: Renders 8 figures of ~1 s each (PNG and SVG) and Ctrl-Cs itself 1 s in, as the renderers
-#: work; prints the renderers' exit codes and how many children are left. (In a process of its
-#: own: the figures are shared out over forks only where no other thread runs, and pytest-xdist
-#: runs one beside its tests.)
+#: Renders 4 figures a core of ~1 s each (PNG and SVG) and Ctrl-Cs itself 1 s in, as the
+#: renderers work; prints the renderers' exit codes, their count and how many children are left.
+#: (In a process of its own: the figures are shared out over forks only where no other thread
+#: runs, and pytest-xdist runs one beside its tests.)
 RENDERING_INTERRUPTED = """
 import multiprocessing, signal
 import matplotlib; matplotlib.use("Agg")
 import matplotlib.pyplot as plt, numpy as np
+from softfall.batch import available_cores
 from softfall.report import rendered
 figures = []
-for seed in range(8):
+for seed in range(4 * available_cores()):
     figure, axes = plt.subplots()
     axes.scatter(*np.random.default_rng(seed).random((2, 20_000)), s=4)
     figures.append(figure)
@@ -283,7 +284,8 @@ try:
     rendered(figures)
     print("finished")
 except KeyboardInterrupt:
-    print([renderer.exitcode for renderer in renderers], len(multiprocessing.active_children()))
+    codes = {renderer.exitcode for renderer in renderers}
+    print(sorted(codes), len(renderers), len(multiprocessing.active_children()))
 """
 
 
@@ -295,7 +297,8 @@ def test_a_ctrl_c_while_the_figures_render_stops_the_renderers_at_once():
     done = subprocess.run([sys.executable, "-c", RENDERING_INTERRUPTED], capture_output=True,
                           text=True, timeout=120)
     assert done.returncode == 0, done.stderr
-    assert done.stdout.split("\n")[0] == f"[{-signal.SIGTERM}, {-signal.SIGTERM}] 0", done.stdout
+    codes, renderers, left = done.stdout.split("\n")[0].rsplit(" ", 2)
+    assert (codes, left) == (f"[{-signal.SIGTERM}]", "0") and int(renderers) >= 2, done.stdout
 
 
 def test_an_interrupted_set_leaves_no_file_under_its_final_name(tmp_path):
