@@ -152,7 +152,7 @@ def test_the_first_run_says_it_compiles_even_when_piped(tmp_path):
     command = [sys.executable, "-m", "softfall", "run", str(paper_path)]
     first = subprocess.run(command, env=environment, capture_output=True, text=True, check=True)
     lines = first.stderr.splitlines()
-    assert "compiling the fast engine (once after installing: about 20 s) ..." in lines
+    assert "compiling the fast engine (once after installing: 20-50 s) ..." in lines
     assert any(line.startswith("compiled in ") and line.endswith(" s") for line in lines)
     again = subprocess.run(command, env=environment, capture_output=True, text=True, check=True)
     assert "compil" not in again.stderr
@@ -168,7 +168,7 @@ def test_the_first_run_says_it_compiles_even_when_piped(tmp_path):
     edited = subprocess.run([sys.executable, "-W", "ignore", "-c", code], env=environment,
                             capture_output=True, text=True, check=True)
     lines = edited.stderr.splitlines()
-    assert lines[0] == "softfall: compiling the fast engine (once after installing: about 20 s) ..."
+    assert lines[0] == "softfall: compiling the fast engine (once after installing: 20-50 s) ..."
     assert lines[1].startswith("softfall: compiled in ") and len(lines) == 2
     rebuilt = subprocess.run(command, env=environment, capture_output=True, text=True, check=True)
     assert "compil" not in rebuilt.stderr

@@ -87,7 +87,7 @@ def engine_is_compiled() -> bool:
 
 
 #: What a first run says while it compiles the engine.
-COMPILING = "compiling the fast engine (once after installing: about 20 s) ..."
+COMPILING = "compiling the fast engine (once after installing: 20-50 s) ..."
 
 
 def _to_stderr(line: str) -> None:
@@ -101,7 +101,7 @@ def load_engine(announce=_to_stderr) -> None:
     """Load the compiled engine from the disk cache, once a process (threads wait for the
     first), by running a few microseconds of the bundled paper scenario. The first time after
     installing, it compiles it (:func:`softfall.engine.cache.compile_stages`: its stages in two
-    processes at once, then the driver; about 20 s) and says so by `announce` (a line to
+    processes at once, then the driver; 20-50 s) and says so by `announce` (a line to
     stderr; None: nothing)."""
     if _LOADED.is_set():
         return
