@@ -30,7 +30,7 @@ from helpers import EXAMPLES, modified
 
 CHROMIUM = os.environ.get("SOFTFALL_CHROMIUM") or shutil.which("chromium") or "/usr/bin/chromium"
 DOCS_SCREENSHOT = Path(__file__).resolve().parent.parent / "docs" / "explore.png"
-STARTUP = 300  # s: a fresh checkout compiles the fast engine first (about 20 s, more if busy)
+STARTUP = 300  # s: a fresh checkout compiles the fast engine first (20-50 s, more if busy)
 
 
 def quiet_simulate(scenario):

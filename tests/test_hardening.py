@@ -171,8 +171,9 @@ LONG_SWEEP = ('scenario = "paper.toml"\n[axes]\n'
 
 def _started(process, out, command, wait):
     """Wait until `command` computes: the paper report until it has used `wait` seconds of
-    CPU (its imports take under half of that; on a busy machine they may take longer than
-    `wait` of wall time); a sweep until its store is laid out (its cases then stream into
+    CPU (its imports took 1.5-2.8 s of CPU on the 2-core machine, the more the busier, and
+    5 s of wall time when busy; its figures render in other processes, so its own CPU should
+    be reached before them); a sweep until its store is laid out (its cases then stream into
     it), and `wait` seconds more."""
     deadline = time.monotonic() + 120
     if command == "sweep":
@@ -190,7 +191,7 @@ def _started(process, out, command, wait):
         time.sleep(0.05)
 
 
-@pytest.mark.parametrize("command, wait", [("sweep", 2.0), ("paper", 4.0)])
+@pytest.mark.parametrize("command, wait", [("sweep", 2.0), ("paper", 3.0)])
 def test_ctrl_c_stops_a_long_command_within_seconds_and_leaves_nothing(tmp_path, command, wait):
     """SIGINT a sweep of 500,000 cases (tens of seconds) or the paper report (about ten) while
     it computes: it exits 130 with one line, quickly, with no output and no temporary file;
@@ -259,12 +260,12 @@ def test_ctrl_c_at_the_terminal_while_the_figures_render_stops_the_report_cleanl
     assert not [child for child in renderers if Path(f"/proc/{child}").exists()]
 
 
-#: Renders 4 figures a core of ~1 s each (PNG and SVG) and Ctrl-Cs itself 1 s in, as the
-#: renderers work; prints the renderers' exit codes, their count and how many children are left.
-#: (In a process of its own: the figures are shared out over forks only where no other thread
-#: runs, and pytest-xdist runs one beside its tests.)
+#: Renders 4 figures a core of ~1 s each (PNG and SVG) and Ctrl-Cs itself 1 s in (a timer's
+#: SIGINT), as the renderers work; prints the renderers' exit codes, their count and how many
+#: children are left. (In a process of its own: the figures are shared out over forks only where
+#: no other thread runs, and pytest-xdist runs one beside its tests.)
 RENDERING_INTERRUPTED = """
-import multiprocessing, signal
+import multiprocessing, os, signal
 import matplotlib; matplotlib.use("Agg")
 import matplotlib.pyplot as plt, numpy as np
 from softfall.batch import available_cores
@@ -278,7 +279,8 @@ renderers = []
 def ctrl_c(*_):
     renderers.extend(multiprocessing.active_children())
     raise KeyboardInterrupt
-signal.signal(signal.SIGALRM, ctrl_c)
+signal.signal(signal.SIGINT, ctrl_c)  # (held by rendered() while it forks)
+signal.signal(signal.SIGALRM, lambda *_: os.kill(os.getpid(), signal.SIGINT))
 signal.setitimer(signal.ITIMER_REAL, 1.0)
 try:
     rendered(figures)
@@ -297,6 +299,7 @@ def test_a_ctrl_c_while_the_figures_render_stops_the_renderers_at_once():
     done = subprocess.run([sys.executable, "-c", RENDERING_INTERRUPTED], capture_output=True,
                           text=True, timeout=120)
     assert done.returncode == 0, done.stderr
+    assert "finished" not in done.stdout, "the figures were rendered before the Ctrl-C"
     codes, renderers, left = done.stdout.split("\n")[0].rsplit(" ", 2)
     assert (codes, left) == (f"[{-signal.SIGTERM}]", "0") and int(renderers) >= 2, done.stdout
 

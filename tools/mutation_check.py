@@ -19,7 +19,7 @@ through Eqs. 13-14 and 31. Also the model's rules: gravity scaling, dwell, rest,
 its raising rule, plastic memory.
 
 A mutation of the equations (``src/softfall/equations.py``, written once for both engines) or
-of the fast engine (``src/softfall/engine/``) recompiles the engine, about 20 s; the
+of the fast engine (``src/softfall/engine/``) recompiles the engine, 20-50 s; the
 others share one compiled, unmutated engine. Not part of CI; run it before changing the tests
 that guard the physics. Exit status 1 if any mutation survived or a run went wrong.
 """

@@ -219,25 +219,25 @@ def raise_for(error: int, scenario, falls) -> None:
 
 
 def simulate_fast(scenario, samples: int = 4096):
-    """The fast engine behind :func:`softfall.simulate` (``engine="fast"``). Its samples are
-    recorded after a first row, the state at first contact, which the engine does not record."""
-    rows, nodes, weights, falls, summary, buffer, *space = case_arrays(scenario, samples + 1)
+    """The fast engine behind :func:`softfall.simulate` (``engine="fast"``)."""
+    rows, nodes, weights, falls, summary, buffer, *space = case_arrays(scenario, samples)
     check_run_lengths(rows, lambda _: "run")
     load_engine()
     while True:
-        simulate_rows(rows, nodes, weights, falls, summary, buffer[:, 1:], *space)
+        simulate_rows(rows, nodes, weights, falls, summary, buffer, *space)
         count, termination, error, flags, recorded, needed = (
             int(summary[0, field]) for field in (O_FALLS, O_TERMINATION, O_ERROR, O_FLAGS,
                                                  O_SAMPLES, O_NEEDED))
         if needed <= samples or error:
             break
         samples = needed + 16
-        buffer = np.empty((1, samples + 1, len(SAMPLE_FIELDS)))
-    falls, data = falls[0], buffer[0, :recorded + 1]
+        buffer = np.empty((1, samples, len(SAMPLE_FIELDS)))
+    falls, buffer = falls[0], buffer[0]
     raise_for(error, scenario, falls[:max(count, 1)])
-    data[0] = 0.0  # the state at first contact
-    data[0, 3:5] = scenario.touch_speed
-    data[0, 7:9] = SINKAGE, 1
+    first = np.zeros((1, len(SAMPLE_FIELDS)))  # the state at first contact
+    first[0, 3:5] = scenario.touch_speed
+    first[0, 7:9] = SINKAGE, 1
+    data = np.vstack([first, buffer[:recorded]])
     return build_result(scenario, dict(zip(SAMPLE_FIELDS, data.T, strict=True)),
                         dict(zip(FALL_FIELDS, falls[:count].T, strict=True)),
                         TERMINATIONS[termination], _flag_warnings(flags, scenario, count), "fast")

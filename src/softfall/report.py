@@ -15,10 +15,12 @@ import io
 import multiprocessing
 import signal
 import sys
+import tempfile
 import threading
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, replace
+from functools import partial
 from importlib.metadata import version
 from pathlib import Path
 
@@ -180,8 +182,15 @@ def _png_and_svg(figure) -> tuple[bytes, bytes]:
 _SHARED_FIGURES: list = []  # the figures a forked renderer inherits (:func:`rendered`)
 
 
-def _render_shared(index: int) -> tuple[bytes, bytes]:
-    return _png_and_svg(_SHARED_FIGURES[index])
+def _render_shared(index: int, folder: str) -> int:
+    """A renderer's task: figure `index` into `folder` as INDEX.png and INDEX.svg. (Its answer
+    through the pool's pipe is then a few bytes, which a pipe passes whole: a renderer stopped
+    at a Ctrl-C as it answered with the images themselves could leave a message half sent,
+    which the pool would wait on for ever.)"""
+    png, svg = _png_and_svg(_SHARED_FIGURES[index])
+    (Path(folder) / f"{index}.png").write_bytes(png)
+    (Path(folder) / f"{index}.svg").write_bytes(svg)
+    return index
 
 
 def _ignore_interrupts() -> None:
@@ -199,8 +208,9 @@ def rendered(figures: list) -> list[tuple[bytes, bytes]]:
     or if a renderer dies, they are rendered here, one by one. A renderer ignores Ctrl-C (the
     report stops here): Ctrl-C is held from before the forks until each ignores it, so that a
     terminal's Ctrl-C, which reaches them all, never finds one still taking it. On Ctrl-C the
-    renderers are stopped at once (they hold nothing but figures), rather than waited for
-    through the figures they have begun and queued: seconds on a busy machine."""
+    renderers are stopped at once (they hold nothing but figures, and write their images to
+    files of a temporary folder), rather than waited for through the figures they have begun
+    and queued: seconds on a busy machine."""
     from .batch import available_cores
 
     workers = min(available_cores(), len(figures))
@@ -208,15 +218,18 @@ def rendered(figures: list) -> list[tuple[bytes, bytes]]:
         return [_png_and_svg(figure) for figure in figures]
     _SHARED_FIGURES[:] = figures
     others = multiprocessing.active_children()  # (the caller's own, left alone on Ctrl-C)
+    folder = tempfile.TemporaryDirectory(prefix="softfall-figures-")
     pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"),
                                initializer=_ignore_interrupts)
     try:
         held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
         try:  # (the pool forks its renderers at the first task)
-            images = pool.map(_render_shared, range(len(figures)))
+            done = pool.map(partial(_render_shared, folder=folder.name), range(len(figures)))
         finally:
             signal.pthread_sigmask(signal.SIG_SETMASK, held)
-        return list(images)
+        images = Path(folder.name)
+        return [((images / f"{index}.png").read_bytes(), (images / f"{index}.svg").read_bytes())
+                for index in done]
     except BrokenProcessPool:
         return [_png_and_svg(figure) for figure in figures]
     except KeyboardInterrupt:
@@ -225,6 +238,7 @@ def rendered(figures: list) -> list[tuple[bytes, bytes]]:
         raise
     finally:  # (on Ctrl-C, the figures not yet begun are dropped)
         pool.shutdown(wait=True, cancel_futures=True)
+        folder.cleanup()
         _SHARED_FIGURES.clear()
 
 

@@ -22,11 +22,11 @@ from warnings import warn
 import numpy as np
 import pandas as pd
 
-from .equations import DENSITY_LAW_RANGE, compiled, triangle_work
+from .equations import DENSITY_LAW_RANGE, triangle_work
 from .errors import ContactAngleWarning, ExtrapolationWarning, SoftfallInputError
 from .outputs import prepare_outputs, write_set
 from .units import split_key
-from .wheel_force import TRIANGULAR_LAWS, TRIANGULAR_VALID_ANGLE
+from .wheel_force import TRIANGULAR_LAWS, TRIANGULAR_VALID_ANGLE, contact_half_angle
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -390,12 +390,12 @@ def fall_warnings(scenario, falls) -> list[tuple[str, type[Warning]]]:
     options, radius = scenario.options, scenario.wheel.radius
     low, high = DENSITY_LAW_RANGE
     by_law = options.soil_change == "density-law"
-    deepest = np.asarray(falls["sinkage_max"], dtype=float).tolist()
-    # (as floats, one fall at a time, the angle by its compiled kernel: a run has a few falls,
-    # and numpy's calls on arrays of a few values took a tenth of simulate()'s own time)
-    angles = ([compiled.contact_half_angle(min(depth, radius), radius) for depth in deepest]
+    deepest = np.asarray(falls["sinkage_max"], dtype=float)
+    angles = (contact_half_angle(np.minimum(deepest, radius), radius).tolist()
               if options.force_law in TRIANGULAR_LAWS else [0.0] * len(deepest))
     found: list[tuple[str, type[Warning]]] = []
+    # (as floats, one fall at a time: a run has a few falls, and numpy's calls on arrays of a
+    # few values took a tenth of simulate()'s own time)
     for fall, density, angle in zip(np.asarray(falls["fall"]).tolist(),
                                     np.asarray(falls["density"], dtype=float).tolist(), angles,
                                     strict=True):
