@@ -172,9 +172,9 @@ LONG_SWEEP = ('scenario = "paper.toml"\n[axes]\n'
 def _started(process, out, command, wait):
     """Wait until `command` computes: the paper report until it has used `wait` seconds of
     CPU (its imports took 1.5-2.8 s of CPU on the 2-core machine, the more the busier, and
-    5 s of wall time when busy; its figures render in other processes, so its own CPU should
-    be reached before them); a sweep until its store is laid out (its cases then stream into
-    it), and `wait` seconds more."""
+    5 s of wall time when busy; it forks its figures' renderers after 6.9-7.2 s of its CPU
+    there); a sweep until its store is laid out (its cases then stream into it), and `wait`
+    seconds more."""
     deadline = time.monotonic() + 120
     if command == "sweep":
         while not (out / "sweep.zarr" / "chunk_complete").exists():
@@ -191,7 +191,7 @@ def _started(process, out, command, wait):
         time.sleep(0.05)
 
 
-@pytest.mark.parametrize("command, wait", [("sweep", 2.0), ("paper", 3.0)])
+@pytest.mark.parametrize("command, wait", [("sweep", 2.0), ("paper", 4.0)])
 def test_ctrl_c_stops_a_long_command_within_seconds_and_leaves_nothing(tmp_path, command, wait):
     """SIGINT a sweep of 500,000 cases (tens of seconds) or the paper report (about ten) while
     it computes: it exits 130 with one line, quickly, with no output and no temporary file;
