@@ -19,11 +19,12 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import softfall
-from softfall import fast
+from softfall import fast, sensitivity, uq
 from softfall.batch import NUMERIC, available_cores
 from softfall.cli import main
 from softfall.errors import SoftfallInputError
 from softfall.outputs import InterruptedAfterWriting, write_set
+from softfall.study import Marginal, Study
 
 from helpers import EXAMPLES
 
@@ -351,6 +352,68 @@ def test_a_ctrl_c_while_the_command_exits_is_ignored(tmp_path):
                                                                         signal.SIG_DFL))
     assert done.returncode == 0 and done.stderr == "", (done.returncode, done.stderr)
     assert (tmp_path / "out" / "falls.csv").exists()
+
+
+def test_a_ctrl_c_inside_code_run_by_exec_still_exits_130_under_python_m(tmp_path):
+    """A library may run a string with ``exec`` (scipy.stats does, building a distribution);
+    a Ctrl-C raised inside it made ``python -m softfall`` die of SIGINT (status -2 here; 2 of
+    49 reports stopped in their study, on Python 3.11.7), though the command had handled it
+    and said so. Here a command of its own sends the Ctrl-C from inside such a string, so that
+    it always lands there."""
+    (tmp_path / "stops_in_exec.py").write_text(
+        "import os, signal\n"
+        "from softfall.cli import clean_errors, main, softfall_command\n"
+        "@main.command()\n"
+        "@clean_errors\n"
+        "def stop():\n"
+        "    exec('os.kill(os.getpid(), signal.SIGINT)\\nfor _ in range(1000): pass')\n"
+        "softfall_command()\n")
+    done = subprocess.run([sys.executable, "-m", "stops_in_exec", "stop"], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 130, (done.returncode, done.stderr)
+    assert done.stderr.splitlines() == ["interrupted: stopped; no output was written"]
+
+
+SOBOL_DRAWS = """
+import os, signal, sys, zipfile
+import numpy as np
+from softfall import sensitivity, uq
+from softfall.study import Marginal, Study
+module = {"sobol": sensitivity, "qmc": uq}[sys.argv[1]]
+study = Study(None, [Marginal.uniform(name, 0.0, 1.0) for name in "abcde"], sys.argv[1], 256, 1,
+              options={"second_order": False})
+read = zipfile.ZipExtFile.read
+def read_after_a_ctrl_c(self, *args):  # a Ctrl-C as scipy reads its direction numbers' file
+    zipfile.ZipExtFile.read = read
+    os.kill(os.getpid(), signal.SIGINT)
+    return read(self, *args)
+zipfile.ZipExtFile.read = read_after_a_ctrl_c
+try:
+    module.unit_samples(study)
+    sys.exit("the Ctrl-C was lost")
+except KeyboardInterrupt:
+    pass
+np.save(sys.argv[2], module.unit_samples(study))
+"""
+
+
+@pytest.mark.parametrize("method", ["sobol", "qmc"])
+def test_a_ctrl_c_during_the_first_sobol_draw_stops_it_and_leaves_later_draws_right(
+        tmp_path, method):
+    """scipy's Sobol' sequence (SALib's Saltelli sample draws on it) loads its direction
+    numbers at its first use, in compiled code that swallows a KeyboardInterrupt (it prints
+    "Exception ignored in ..."): the Ctrl-C was lost (a report stopped in its study ran to the
+    end, 1 of 19 times) and the numbers were left wrong: every later draw in the process
+    differed from an uninterrupted one (by up to 0.84, 256 draws of 5 inputs). The Ctrl-C is
+    held to the draw's end: it stops the draw, and the next draw equals this process's own."""
+    saved = tmp_path / "draws.npy"
+    done = subprocess.run([sys.executable, "-c", SOBOL_DRAWS, method, str(saved)],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0 and done.stderr == "", (done.returncode, done.stderr)
+    study = Study(None, [Marginal.uniform(name, 0.0, 1.0) for name in "abcde"], method, 256, 1,
+                  options={"second_order": False})
+    uninterrupted = {"sobol": sensitivity, "qmc": uq}[method].unit_samples(study)
+    assert np.array_equal(np.load(saved), uninterrupted)
 
 
 def test_temporary_files_of_a_killed_run_are_cleaned_by_the_next_run(tmp_path):

@@ -174,11 +174,18 @@ def main():
 def softfall_command() -> None:
     """The ``softfall`` command (its console script, ``python -m softfall``): :func:`main`.
     Once that has ended, a Ctrl-C while the interpreter exits (up to a second) is ignored: the
-    work is done, and Python would die of it silently, or print it from an exit handler."""
+    work is done, and Python would die of it silently, or print it from an exit handler.
+
+    A Ctrl-C handled here (exit status 130) may have been raised inside a string that a
+    library runs with ``exec`` or ``eval`` (scipy.stats builds its distributions so). CPython
+    (3.10 to 3.13) then marks the interrupt as unhandled, whatever caught it, and under
+    ``python -m`` ends the process by SIGINT instead of the status given. Running an empty
+    string clears the mark."""
     try:
         main()
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
+        exec("")  # (see above)
 
 
 def load_fast_engine() -> None:

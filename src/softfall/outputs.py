@@ -130,7 +130,10 @@ def _temporary_name(target: Path) -> Path:
 def interrupts_held() -> Iterator[None]:
     """Hold a Ctrl-C (SIGINT) that comes during the block until its end, where it is raised
     (KeyboardInterrupt): a write (a store's chunk, a set's renames) is never cut halfway by
-    it. (Only in the main thread, where Python handles signals.)"""
+    it, nor is a draw of scipy's Sobol' sequence, whose first loads its direction numbers in
+    compiled code that swallows a KeyboardInterrupt ("Exception ignored in ...": the Ctrl-C
+    would be lost, and the numbers left wrong for the process's later draws). (Only in the
+    main thread, where Python handles signals.)"""
     if threading.current_thread() is not threading.main_thread():
         yield
         return

@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from .errors import SoftfallInputError
+from .outputs import interrupts_held
 from .rules import FINITE, Rule
 from .study import Study
 from .study_outputs import OUTPUTS
@@ -63,11 +64,15 @@ def check_uq_options(study: Study) -> None:
 
 
 def unit_samples(study: Study) -> np.ndarray:
-    """The study's draws on the unit hypercube: scrambled Sobol' (qmc) or random (mc)."""
+    """The study's draws on the unit hypercube: scrambled Sobol' (qmc) or random (mc). A
+    Ctrl-C during a Sobol' draw is held to its end (see
+    :func:`softfall.outputs.interrupts_held`)."""
     from scipy.stats import qmc
 
     if study.method == "qmc":
-        return qmc.Sobol(len(study.names), scramble=True, seed=study.seed).random(study.samples)
+        with interrupts_held():
+            return qmc.Sobol(len(study.names), scramble=True,
+                             seed=study.seed).random(study.samples)
     return np.random.default_rng(study.seed).random((study.samples, len(study.names)))
 
 
