@@ -338,6 +338,10 @@ def test_a_ctrl_c_as_a_set_is_put_in_place_is_held_until_the_set_is_whole(tmp_pa
                                                     "timeseries.csv"]
 
 
+def _with_sigint_default():
+    signal.signal(signal.SIGINT, signal.SIG_DFL)  # (Python then sets its own handler)
+
+
 def test_a_ctrl_c_while_the_command_exits_is_ignored(tmp_path):
     """Its work is done: no traceback from an exit handler, status 0 (an exit handler sends
     the Ctrl-C, as Python runs them when the command has ended)."""
@@ -348,8 +352,7 @@ def test_a_ctrl_c_while_the_command_exits_is_ignored(tmp_path):
             f"sys.argv = ['softfall', 'run', {str(tmp_path / 's.toml')!r}, '--out', "
             f"{str(tmp_path / 'out')!r}]; softfall_command()")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=120, preexec_fn=lambda: signal.signal(signal.SIGINT,
-                                                                        signal.SIG_DFL))
+                          timeout=120, preexec_fn=_with_sigint_default)
     assert done.returncode == 0 and done.stderr == "", (done.returncode, done.stderr)
     assert (tmp_path / "out" / "falls.csv").exists()
 
@@ -369,13 +372,14 @@ def test_a_ctrl_c_inside_code_run_by_exec_still_exits_130_under_python_m(tmp_pat
         "    exec('os.kill(os.getpid(), signal.SIGINT)\\nfor _ in range(1000): pass')\n"
         "softfall_command()\n")
     done = subprocess.run([sys.executable, "-m", "stops_in_exec", "stop"], cwd=tmp_path,
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=120,
+                          preexec_fn=_with_sigint_default)
     assert done.returncode == 130, (done.returncode, done.stderr)
     assert done.stderr.splitlines() == ["interrupted: stopped; no output was written"]
 
 
 SOBOL_DRAWS = """
-import os, signal, sys, zipfile
+import os, signal, sys, traceback, zipfile
 import numpy as np
 from softfall import sensitivity, uq
 from softfall.study import Marginal, Study
@@ -385,6 +389,8 @@ study = Study(None, [Marginal.uniform(name, 0.0, 1.0) for name in "abcde"], sys.
 read = zipfile.ZipExtFile.read
 def read_after_a_ctrl_c(self, *args):  # a Ctrl-C as scipy reads its direction numbers' file
     zipfile.ZipExtFile.read = read
+    if any(frame.filename.endswith("scipy/stats/_qmc.py") for frame in traceback.extract_stack()):
+        print("sent inside scipy's Sobol' set-up")
     os.kill(os.getpid(), signal.SIGINT)
     return read(self, *args)
 zipfile.ZipExtFile.read = read_after_a_ctrl_c
@@ -398,22 +404,35 @@ np.save(sys.argv[2], module.unit_samples(study))
 
 
 @pytest.mark.parametrize("method", ["sobol", "qmc"])
-def test_a_ctrl_c_during_the_first_sobol_draw_stops_it_and_leaves_later_draws_right(
-        tmp_path, method):
+def test_a_ctrl_c_as_scipy_loads_its_sobol_numbers_stops_the_study(tmp_path, method):
     """scipy's Sobol' sequence (SALib's Saltelli sample draws on it) loads its direction
     numbers at its first use, in compiled code that swallows a KeyboardInterrupt (it prints
     "Exception ignored in ..."): the Ctrl-C was lost (a report stopped in its study ran to the
-    end, 1 of 19 times) and the numbers were left wrong: every later draw in the process
-    differed from an uninterrupted one (by up to 0.84, 256 draws of 5 inputs). The Ctrl-C is
-    held to the draw's end: it stops the draw, and the next draw equals this process's own."""
+    end, 1 of 19 times) and that draw's 256 rows were all one point. The Ctrl-C is held to the
+    load's end: the draw stops, and the next draw equals this process's own."""
     saved = tmp_path / "draws.npy"
     done = subprocess.run([sys.executable, "-c", SOBOL_DRAWS, method, str(saved)],
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=120,
+                          preexec_fn=_with_sigint_default)
     assert done.returncode == 0 and done.stderr == "", (done.returncode, done.stderr)
+    assert done.stdout == "sent inside scipy's Sobol' set-up\n"
     study = Study(None, [Marginal.uniform(name, 0.0, 1.0) for name in "abcde"], method, 256, 1,
                   options={"second_order": False})
     uninterrupted = {"sobol": sensitivity, "qmc": uq}[method].unit_samples(study)
     assert np.array_equal(np.load(saved), uninterrupted)
+
+
+def test_a_ctrl_c_held_under_the_default_action_still_ends_the_process():
+    """Where SIGINT had its default action (no Python handler), a Ctrl-C held by
+    `interrupts_held` was dropped at the block's end and the process ran on."""
+    code = ("import os, signal; from softfall.outputs import interrupts_held; "
+            "signal.signal(signal.SIGINT, signal.SIG_DFL)\n"
+            "with interrupts_held():\n    os.kill(os.getpid(), signal.SIGINT)\n"
+            "print('ran on')")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == -signal.SIGINT and done.stdout == "", (done.returncode,
+                                                                     done.stdout)
 
 
 def test_temporary_files_of_a_killed_run_are_cleaned_by_the_next_run(tmp_path):

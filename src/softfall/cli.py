@@ -180,12 +180,12 @@ def softfall_command() -> None:
     library runs with ``exec`` or ``eval`` (scipy.stats builds its distributions so). CPython
     (3.10 to 3.13) then marks the interrupt as unhandled, whatever caught it, and under
     ``python -m`` ends the process by SIGINT instead of the status given. Running an empty
-    string clears the mark."""
+    string clears the mark (the run of a string sets it anew, in ``run_eval_code_obj``)."""
     try:
         main()
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
-        exec("")  # (see above)
+        exec("", {})  # (see above)
 
 
 def load_fast_engine() -> None:

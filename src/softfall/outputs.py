@@ -130,21 +130,23 @@ def _temporary_name(target: Path) -> Path:
 def interrupts_held() -> Iterator[None]:
     """Hold a Ctrl-C (SIGINT) that comes during the block until its end, where it is raised
     (KeyboardInterrupt): a write (a store's chunk, a set's renames) is never cut halfway by
-    it, nor is a draw of scipy's Sobol' sequence, whose first loads its direction numbers in
-    compiled code that swallows a KeyboardInterrupt ("Exception ignored in ...": the Ctrl-C
-    would be lost, and the numbers left wrong for the process's later draws). (Only in the
-    main thread, where Python handles signals.)"""
-    if threading.current_thread() is not threading.main_thread():
+    it; under the default action (SIG_DFL) it then ends the process. (Only in the main
+    thread, where Python handles signals, and where Python set the handler: one set by C, which
+    Python cannot put back, is left alone.)"""
+    previous = signal.getsignal(signal.SIGINT)
+    if threading.current_thread() is not threading.main_thread() or previous is None:
         yield
         return
     caught = []
-    previous = signal.signal(signal.SIGINT, lambda number, frame: caught.append(frame))
+    signal.signal(signal.SIGINT, lambda number, frame: caught.append(frame))
     try:
         yield
     finally:
         signal.signal(signal.SIGINT, previous)
     if caught and callable(previous):
         previous(signal.SIGINT, caught[0])
+    elif caught and previous == signal.SIG_DFL:
+        signal.raise_signal(signal.SIGINT)
 
 
 class InterruptedAfterWriting(KeyboardInterrupt):

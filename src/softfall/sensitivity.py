@@ -26,8 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .outputs import interrupts_held
-from .study import Study
+from .study import Study, load_sobol_directions
 from .study_outputs import OUTPUTS
 
 #: Confidence level of every interval.
@@ -41,17 +40,15 @@ def problem(study: Study) -> dict:
 
 
 def unit_samples(study: Study) -> np.ndarray:
-    """SALib's sample of the study on the unit hypercube (rows: cases). A Ctrl-C meanwhile is
-    held to the end (see :func:`softfall.outputs.interrupts_held`)."""
+    """SALib's sample of the study on the unit hypercube (rows: cases)."""
     from SALib.sample import morris, sobol
 
-    with interrupts_held():
-        if study.method == "sobol":
-            return sobol.sample(problem(study), study.samples,
-                                calc_second_order=study.options["second_order"],
-                                seed=study.seed)
-        return morris.sample(problem(study), study.samples, num_levels=study.options["levels"],
-                             seed=study.seed)
+    if study.method == "sobol":
+        load_sobol_directions()
+        return sobol.sample(problem(study), study.samples,
+                            calc_second_order=study.options["second_order"], seed=study.seed)
+    return morris.sample(problem(study), study.samples, num_levels=study.options["levels"],
+                         seed=study.seed)
 
 
 def probabilities(study: Study, unit: np.ndarray) -> np.ndarray:

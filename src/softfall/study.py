@@ -47,6 +47,7 @@ from scipy import stats
 from .batch import CHOICES, INPUTS, NUMERIC
 from .errors import SoftfallInputError
 from .fit import COVARIANCE_FILE
+from .outputs import interrupts_held
 from .rules import FINITE, MAX_CASES, POSITIVE, RULES, Rule
 from .scenario import Scenario, spec_base
 from .units import UNITS, read_text, read_toml, split_key, to_si
@@ -395,3 +396,15 @@ def case_count(study: Study) -> int:
            "morris": study.samples * (d + 1)}.get(study.method, study.samples)
     return per * max(1, math.prod(len(v) for v in study.variants.values()))
 
+
+def load_sobol_directions() -> None:
+    """Have scipy load its Sobol' sequence's direction numbers (its first Sobol' engine in a
+    process does, in tens of milliseconds) with a Ctrl-C held to the end. scipy loads them in
+    compiled code that prints a KeyboardInterrupt ("Exception ignored in ...") and goes on:
+    the Ctrl-C was lost, and that draw's rows were all one point (scipy 1.17.1), so a report
+    stopped then ran on to Sobol' indices of a sample without spread. Called before each
+    Sobol' draw."""
+    from scipy.stats import qmc
+
+    with interrupts_held():
+        qmc.Sobol(1, scramble=False)

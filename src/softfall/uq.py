@@ -18,9 +18,8 @@ import numpy as np
 import pandas as pd
 
 from .errors import SoftfallInputError
-from .outputs import interrupts_held
 from .rules import FINITE, Rule
-from .study import Study
+from .study import Study, load_sobol_directions
 from .study_outputs import OUTPUTS
 from .units import UNITS, split_key
 
@@ -64,15 +63,12 @@ def check_uq_options(study: Study) -> None:
 
 
 def unit_samples(study: Study) -> np.ndarray:
-    """The study's draws on the unit hypercube: scrambled Sobol' (qmc) or random (mc). A
-    Ctrl-C during a Sobol' draw is held to its end (see
-    :func:`softfall.outputs.interrupts_held`)."""
+    """The study's draws on the unit hypercube: scrambled Sobol' (qmc) or random (mc)."""
     from scipy.stats import qmc
 
     if study.method == "qmc":
-        with interrupts_held():
-            return qmc.Sobol(len(study.names), scramble=True,
-                             seed=study.seed).random(study.samples)
+        load_sobol_directions()
+        return qmc.Sobol(len(study.names), scramble=True, seed=study.seed).random(study.samples)
     return np.random.default_rng(study.seed).random((study.samples, len(study.names)))
 
 
