@@ -20,8 +20,8 @@ Prints, all measured here and now:
 What is compared is timed in turns (5 rounds of 1 reference run, 60 fast calls, 6 ``simulate``;
 3 rounds of 1 and all threads), so that a slow spell of a shared machine falls on both sides.
 
-Run: ``python benchmarks/bench_engines.py`` (four to six minutes on the 2-core development
-machine, with the compiles it measures).
+Run: ``python benchmarks/bench_engines.py`` (3 min 13 s on the 2-core development machine,
+with the compiles it measures).
 """
 
 import os

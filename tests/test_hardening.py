@@ -389,7 +389,8 @@ study = Study(None, [Marginal.uniform(name, 0.0, 1.0) for name in "abcde"], sys.
 read = zipfile.ZipExtFile.read
 def read_after_a_ctrl_c(self, *args):  # a Ctrl-C as scipy reads its direction numbers' file
     zipfile.ZipExtFile.read = read
-    if any(frame.filename.endswith("scipy/stats/_qmc.py") for frame in traceback.extract_stack()):
+    if any(frame.filename.endswith("scipy/stats/_qmc.py")
+           for frame in traceback.extract_stack()):
         print("sent inside scipy's Sobol' set-up")
     os.kill(os.getpid(), signal.SIGINT)
     return read(self, *args)
